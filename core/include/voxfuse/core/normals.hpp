@@ -1,0 +1,41 @@
+// Surface normals of a point cloud by principal component analysis of each point's neighbourhood.
+#pragma once
+
+#include "voxfuse/core/kdtree.hpp"
+#include "voxfuse/core/types.hpp"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <vector>
+
+namespace voxfuse {
+
+struct NormalEstimationConfig {
+  double radius_m = 0.01;  ///< neighbourhood radius around each point [m] (the point itself included)
+  int max_neighbors = 0;   ///< > 0: use only the this many nearest points inside the radius; 0: all of them
+  int num_threads = 0;     ///< OpenMP threads, 0 = OpenMP default; results do not depend on it
+};
+
+struct NormalEstimationResult {
+  /// Surface variation lambda_min / (lambda_0 + lambda_1 + lambda_2) per point, in [0, 1/3]; NaN where invalid.
+  std::vector<float> curvature;
+  int num_invalid = 0;  ///< points with fewer than 3 neighbours (or a non-finite position): NaN normal
+};
+
+/// Sets `cloud.normals` (resized to the cloud) to the eigenvector of the smallest eigenvalue of the
+/// neighbourhood covariance (centred at the neighbourhood mean, as PCL's NormalEstimation), flipped so
+/// that dot(n, viewpoint - p) >= 0. The viewpoint defaults to the translation of `cloud.T_cloud_sensor`,
+/// else the origin. Points with fewer than 3 neighbours get a NaN normal and are counted in the result.
+/// @throw voxfuse::Error if radius_m <= 0 or max_neighbors < 0.
+NormalEstimationResult EstimateNormals(PointCloud& cloud, const NormalEstimationConfig& config,
+                                       const std::optional<Eigen::Vector3d>& viewpoint = std::nullopt);
+
+/// Same, reusing a kd-tree built on exactly `cloud.points`.
+NormalEstimationResult EstimateNormals(PointCloud& cloud, const KdTree& tree, const NormalEstimationConfig& config,
+                                       const std::optional<Eigen::Vector3d>& viewpoint = std::nullopt);
+
+/// Flips every finite normal n so that dot(n, viewpoint - p) >= 0.
+void OrientNormalsTowards(PointCloud& cloud, const Eigen::Vector3d& viewpoint);
+
+}  // namespace voxfuse
