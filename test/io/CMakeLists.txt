@@ -1,0 +1,3 @@
+voxfuse_add_test(test_io
+  SOURCES atomic_file_test.cpp vdb_io_test.cpp image_io_test.cpp mesh_io_test.cpp
+  DEPS voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
