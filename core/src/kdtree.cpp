@@ -1,0 +1,220 @@
+// Kd-tree: median split on the widest axis of each node's bounding box, points stored contiguously in leaf order.
+#include "voxfuse/core/kdtree.hpp"
+
+#include "voxfuse/core/error.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <utility>
+
+namespace voxfuse {
+namespace {
+
+struct Candidate {
+  double sq_dist;
+  int index;
+  bool operator<(const Candidate& o) const { return sq_dist < o.sq_dist || (sq_dist == o.sq_dist && index < o.index); }
+};
+
+}  // namespace
+
+KdTree::KdTree(const std::vector<Eigen::Vector3d>& points, int leaf_size) {
+  Require(leaf_size >= 1, "KdTree: leaf_size must be >= 1, got " + std::to_string(leaf_size));
+  original_index_.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    if (points[i].allFinite()) original_index_.push_back(static_cast<int>(i));
+  tree_points_.resize(original_index_.size());
+  for (size_t i = 0; i < original_index_.size(); ++i) tree_points_[i] = points[original_index_[i]];
+  if (tree_points_.empty()) return;
+  nodes_.reserve(2 * (tree_points_.size() / leaf_size + 1));
+  Build(0, static_cast<int>(tree_points_.size()), leaf_size);  // permutes tree_points_ and original_index_
+}
+
+int KdTree::Build(int begin, int end, int leaf_size) {
+  const int id = static_cast<int>(nodes_.size());
+  nodes_.emplace_back();
+  nodes_[id].begin = begin;
+  nodes_[id].end = end;
+  if (end - begin <= leaf_size) return id;
+
+  // Bounding box of the range.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (int i = begin; i < end; ++i) {
+    const Eigen::Vector3d& p = tree_points_[i];
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  int dim = 0;
+  (hi - lo).maxCoeff(&dim);
+  if (hi[dim] == lo[dim]) return id;  // all points coincide: keep as one leaf
+
+  const int mid = begin + (end - begin) / 2;
+  // Partition points and their original indices together; ties broken by index keep the build deterministic.
+  std::vector<std::pair<double, int>> keys(end - begin);
+  for (int i = begin; i < end; ++i) keys[i - begin] = {tree_points_[i][dim], i};
+  std::nth_element(keys.begin(), keys.begin() + (mid - begin), keys.end());
+  std::vector<Eigen::Vector3d> pts(end - begin);
+  std::vector<int> orig(end - begin);
+  for (int i = 0; i < end - begin; ++i) {
+    pts[i] = tree_points_[keys[i].second];
+    orig[i] = original_index_[keys[i].second];
+  }
+  std::copy(pts.begin(), pts.end(), tree_points_.begin() + begin);
+  std::copy(orig.begin(), orig.end(), original_index_.begin() + begin);
+
+  nodes_[id].split_dim = dim;
+  nodes_[id].split_value = tree_points_[mid][dim];
+  const int left = Build(begin, mid, leaf_size);
+  const int right = Build(mid, end, leaf_size);
+  nodes_[id].left = left;
+  nodes_[id].right = right;
+  return id;
+}
+
+void KdTree::RadiusSearch(const Eigen::Vector3d& q, double radius_m, std::vector<int>& indices,
+                          std::vector<double>& sq_dists_m2) const {
+  indices.clear();
+  sq_dists_m2.clear();
+  if (nodes_.empty() || !(radius_m >= 0.0) || !q.allFinite()) return;
+  const double r2 = radius_m * radius_m;
+  std::vector<Candidate> found;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    if (node.left < 0) {
+      for (int i = node.begin; i < node.end; ++i) {
+        const double d2 = (tree_points_[i] - q).squaredNorm();
+        if (d2 <= r2) found.push_back({d2, original_index_[i]});
+      }
+      continue;
+    }
+    const double diff = q[node.split_dim] - node.split_value;
+    // Left holds coordinates <= split, right >= split: the far side is needed only within the radius.
+    if (diff < 0.0) {
+      if (diff * diff <= r2) stack[top++] = node.right;
+      stack[top++] = node.left;
+    } else {
+      if (diff * diff <= r2) stack[top++] = node.left;
+      stack[top++] = node.right;
+    }
+  }
+  std::sort(found.begin(), found.end(), [](const Candidate& a, const Candidate& b) { return a.index < b.index; });
+  indices.resize(found.size());
+  sq_dists_m2.resize(found.size());
+  for (size_t i = 0; i < found.size(); ++i) {
+    indices[i] = found[i].index;
+    sq_dists_m2[i] = found[i].sq_dist;
+  }
+}
+
+std::vector<int> KdTree::RadiusSearch(const Eigen::Vector3d& q, double radius_m) const {
+  std::vector<int> indices;
+  std::vector<double> sq_dists;
+  RadiusSearch(q, radius_m, indices, sq_dists);
+  return indices;
+}
+
+void KdTree::Knn(const Eigen::Vector3d& q, int k, std::vector<int>& indices, std::vector<double>& sq_dists_m2) const {
+  indices.clear();
+  sq_dists_m2.clear();
+  if (nodes_.empty() || k <= 0 || !q.allFinite()) return;
+  k = std::min<int>(k, static_cast<int>(tree_points_.size()));
+  std::vector<Candidate> heap;  // max-heap on (sq_dist, index): heap.front() is the worst kept candidate
+  heap.reserve(k + 1);
+  auto worst = [&]() { return heap.size() < static_cast<size_t>(k) ? std::numeric_limits<double>::infinity()
+                                                                   : heap.front().sq_dist; };
+  // Depth-first, nearer child first; a far child is pruned by its split-plane distance.
+  struct Entry {
+    int node;
+    double plane_sq_dist;
+  };
+  Entry stack[128];
+  int top = 0;
+  stack[top++] = {0, 0.0};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.plane_sq_dist > worst()) continue;  // ties (==) still visited so the lowest index wins
+    const Node& node = nodes_[e.node];
+    if (node.left < 0) {
+      for (int i = node.begin; i < node.end; ++i) {
+        const Candidate c{(tree_points_[i] - q).squaredNorm(), original_index_[i]};
+        if (heap.size() < static_cast<size_t>(k)) {
+          heap.push_back(c);
+          std::push_heap(heap.begin(), heap.end());
+        } else if (c < heap.front()) {
+          std::pop_heap(heap.begin(), heap.end());
+          heap.back() = c;
+          std::push_heap(heap.begin(), heap.end());
+        }
+      }
+      continue;
+    }
+    const double diff = q[node.split_dim] - node.split_value;
+    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
+    if (diff < 0.0) {
+      stack[top++] = {node.right, far_sq};
+      stack[top++] = {node.left, e.plane_sq_dist};
+    } else {
+      stack[top++] = {node.left, far_sq};
+      stack[top++] = {node.right, e.plane_sq_dist};
+    }
+  }
+  std::sort_heap(heap.begin(), heap.end());
+  indices.resize(heap.size());
+  sq_dists_m2.resize(heap.size());
+  for (size_t i = 0; i < heap.size(); ++i) {
+    indices[i] = heap[i].index;
+    sq_dists_m2[i] = heap[i].sq_dist;
+  }
+}
+
+std::vector<int> KdTree::Knn(const Eigen::Vector3d& q, int k) const {
+  std::vector<int> indices;
+  std::vector<double> sq_dists;
+  Knn(q, k, indices, sq_dists);
+  return indices;
+}
+
+int KdTree::Nearest(const Eigen::Vector3d& q, double* sq_dist_m2) const {
+  if (nodes_.empty() || !q.allFinite()) {
+    if (sq_dist_m2) *sq_dist_m2 = std::numeric_limits<double>::infinity();
+    return -1;
+  }
+  Candidate best{std::numeric_limits<double>::infinity(), -1};
+  struct Entry {
+    int node;
+    double plane_sq_dist;
+  };
+  Entry stack[128];
+  int top = 0;
+  stack[top++] = {0, 0.0};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.plane_sq_dist > best.sq_dist) continue;
+    const Node& node = nodes_[e.node];
+    if (node.left < 0) {
+      for (int i = node.begin; i < node.end; ++i) {
+        const Candidate c{(tree_points_[i] - q).squaredNorm(), original_index_[i]};
+        if (c < best) best = c;
+      }
+      continue;
+    }
+    const double diff = q[node.split_dim] - node.split_value;
+    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
+    if (diff < 0.0) {
+      stack[top++] = {node.right, far_sq};
+      stack[top++] = {node.left, e.plane_sq_dist};
+    } else {
+      stack[top++] = {node.left, far_sq};
+      stack[top++] = {node.right, e.plane_sq_dist};
+    }
+  }
+  if (sq_dist_m2) *sq_dist_m2 = best.sq_dist;
+  return best.index;
+}
+
+}  // namespace voxfuse

@@ -1,0 +1,1 @@
+voxfuse_add_test(test_core SOURCES test_volume.cpp test_sampler.cpp test_mesh.cpp test_raycast.cpp DEPS voxfuse::core)

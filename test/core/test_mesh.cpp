@@ -1,0 +1,87 @@
+#include "analytic_volume.hpp"
+
+#include <voxfuse/core/mesh.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace voxfuse {
+namespace {
+
+constexpr double kVoxel = 0.01;
+constexpr double kRadius = 0.2;
+
+Volume SphereVolume(const Eigen::AlignedBox3d& observed) {
+  Volume volume(VolumeConfig{kVoxel, 3 * kVoxel, "m"});
+  test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return test::SphereSdf(p, {0, 0, 0}, kRadius); },
+                     observed, 3 * kVoxel);
+  return volume;
+}
+
+TEST(ExtractMesh, SphereVerticesLieOnTheSurfaceWithOutwardNormals) {
+  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const TriangleMesh mesh = ExtractMesh(volume);
+  ASSERT_GT(mesh.triangles.size(), 1000u);
+  ASSERT_EQ(mesh.vertex_normals.size(), mesh.vertices.size());
+  double sum = 0, worst = 0;
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const double err = std::abs(mesh.vertices[i].norm() - kRadius);
+    sum += err;
+    worst = std::max(worst, err);
+    EXPECT_GT(mesh.vertex_normals[i].dot(mesh.vertices[i].normalized()), 0.99);
+  }
+  // Linear interpolation along edges of a curved zero set errs by O(h^2 / R) = 0.05 voxel.
+  EXPECT_LT(sum / mesh.vertices.size(), 0.1 * kVoxel);
+  EXPECT_LT(worst, 0.5 * kVoxel);
+  // Triangles wind so their geometric normal points out of the solid (positive side).
+  int outward = 0;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d n = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    outward += n.dot(mesh.vertices[t[0]]) > 0;
+  }
+  EXPECT_GT(outward, 0.99 * mesh.triangles.size());
+}
+
+TEST(ExtractMesh, CoversTheWholeSphere) {
+  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const TriangleMesh mesh = ExtractMesh(volume);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p = kRadius * Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    double best = 1e9;
+    for (const auto& v : mesh.vertices) best = std::min(best, (v - p).squaredNorm());
+    EXPECT_LT(std::sqrt(best), kVoxel) << "a surface point has no mesh vertex within one voxel";
+  }
+}
+
+TEST(ExtractMesh, NoSurfaceWhereNothingWasObserved) {
+  // Observe only the upper half: the mesh must stop at the observed boundary, not close the sphere.
+  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0.0), Eigen::Vector3d(0.3, 0.3, 0.3)));
+  const TriangleMesh mesh = ExtractMesh(volume);
+  ASSERT_FALSE(mesh.vertices.empty());
+  for (const auto& v : mesh.vertices) {
+    EXPECT_GT(v.z(), -kVoxel);
+    EXPECT_NEAR(v.norm(), kRadius, 0.5 * kVoxel);
+  }
+}
+
+TEST(ExtractSurfacePoints, PointsOnSphereWithGradientNormals) {
+  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const PointCloud cloud = ExtractSurfacePoints(volume);
+  ASSERT_TRUE(cloud.HasNormals());
+  // Three axes of crossings over a sphere of area 4 pi R^2 = 0.5 m^2 at 1 cm: ~ 1.5 * area / h^2.
+  EXPECT_GT(cloud.size(), 5000u);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    EXPECT_NEAR(cloud.points[i].norm(), kRadius, 0.1 * kVoxel);
+    EXPECT_GT(cloud.normals[i].dot(cloud.points[i].normalized()), 0.99);
+  }
+  // Same input, any thread count: same points in the same order.
+  const PointCloud single = ExtractSurfacePoints(volume, SurfacePointsConfig{0.0f, 1});
+  ASSERT_EQ(single.size(), cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) EXPECT_EQ(single.points[i], cloud.points[i]);
+}
+
+}  // namespace
+}  // namespace voxfuse
