@@ -27,15 +27,19 @@ struct ScenePart {
   Pose T_world_part = Pose::Identity();
 };
 
-/// Union of shapes. The world frame has z up.
+/// Union of shapes. The world frame has z up. SignedDistance is exact outside every shape and where shapes
+/// do not overlap; inside overlapping shapes it is the min of their SDFs. Thread-safe for concurrent queries.
 class Scene {
  public:
   void Add(std::shared_ptr<const Shape> shape);
   /// Signed distance to the union's surface (min over shapes).
   double SignedDistance(const Eigen::Vector3d& p_world) const;
-  /// First hit along a unit ray, or a negative value when nothing is hit before t_max.
+  /// First hit t in (0, t_max) along a unit ray (exact up to rounding, 1e-10 m for height fields), or a
+  /// negative value when nothing is hit. Shapes whose bounds the ray misses are skipped.
   double Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_max) const;
+  /// Union of the shapes' bounds (contains every surface; may be infinite with a HalfSpace).
   Eigen::AlignedBox3d Bounds() const;
+  size_t size() const { return shapes_.size(); }
 
   std::vector<ScenePart> parts;  ///< ground truth of the parts placed in the scene
 
@@ -45,21 +49,33 @@ class Scene {
 };
 
 struct EngineSceneConfig {
-  double max_part_offset_m = 0.20;    ///< filter triplet placed within +-this of its nominal position, per axis
-  double max_part_rotation_deg = 15;  ///< and rotated by at most this about a random axis
+  /// The filter triplet is placed within +-this of its nominal position, per axis; the vertical offset is then
+  /// lowered where needed so that the part at most touches the block's underside (it never goes up into it).
+  double max_part_offset_m = 0.20;
+  double max_part_rotation_deg = 15;  ///< and rotated by at most this about a uniformly random axis
   double filter_radius_m = 0.05;      ///< each oil filter is a capped cylinder
   double filter_length_m = 0.14;
 };
 
 /// An engine block (ribs, pipes, brackets) on a support frame, with a triplet of equal oil filters hanging
 /// below it. The filters' ground truth is parts[0] ("oil_filter_triplet"). The camera grid looks up at the
-/// underside, from z below the scene; see EngineViewpoints().
+/// underside, from z below the scene; see EngineViewpoints(). Deterministic for a seed.
+/// World frame: z up, origin under the block centre; block x in [-0.4, 0.4], y in [-0.25, 0.25],
+/// z in [0.6, 1.0] m. @throw voxfuse::Error on an invalid config.
 Scene MakeEngineScene(std::uint32_t seed, const EngineSceneConfig& config = {});
 
-/// The filter triplet alone, in its part frame (the frame parts[0].T_world_part refers to).
+/// The filter triplet alone, in its part frame (the frame parts[0].T_world_part refers to): origin at the
+/// centre of the mounting plate's top face, z up, the three filters hanging along -z from the plate's
+/// underside (z in [-0.012 - filter_length, -0.012]), centres at (x, y) = (-0.12, -0.03), (0, 0.04),
+/// (0.14, -0.02); a tab with a bolt on the +x end. parts[0] is {"oil_filter_triplet", identity}.
 Scene MakeOilFilterTriplet(const EngineSceneConfig& config = {});
 
-/// A closed room with furniture-like boxes, a sphere and a cylinder; interior viewpoints.
+/// The pose MakeEngineScene randomises around (identity rotation, plate 4 cm below the block).
+Pose EngineNominalPartPose();
+
+/// A closed room (interior x in [-2, 2], y in [-1.5, 1.5], z in [0, 2.5] m, an InsideOutBox) with
+/// furniture-like boxes against the walls and a cylinder pedestal carrying a sphere near the centre; the seed
+/// jitters positions and sizes, keeping the RoomViewpoints() loop free.
 Scene MakeRoomScene(std::uint32_t seed);
 
 struct TerrainSceneConfig {
@@ -68,12 +84,17 @@ struct TerrainSceneConfig {
   double wall_height_m = 1.0;  ///< its height above the ground
 };
 
-/// Rolling slopes, rocks and a wall. TerrainHeight() gives the exact ground height (without rocks/wall).
+/// Rolling slopes (a HeightField, the first shape, heights within about +-2.5 m of z = 0), seven partly
+/// buried rocks (spheres, at least 4 m from the origin and 2.5 m from the wall) and a 0.3 m thick wall (a
+/// box along y over 60 % of the extent, centred at y = 0) whose flat top is wall_height_m above the highest
+/// ground under it. Deterministic for a seed. @throw voxfuse::Error on an invalid config.
 Scene MakeTerrainScene(std::uint32_t seed, const TerrainSceneConfig& config = {});
-/// Height of the terrain surface (the top of rocks and the wall included) at (x, y).
+/// Exact height of the top surface (rocks and the wall included) at (x, y): a vertical ray cast.
+/// @throw voxfuse::Error when nothing is below (x, y).
 double TerrainHeight(const Scene& terrain, double x, double y);
 
-/// `samples` points on the scene surface visible from the given cameras (for coverage checks).
+/// The exact first hits of the rays through every stride_px-th pixel (u, v multiples of stride_px) of each
+/// camera, with depth z <= max_range_m, in the world frame (for coverage checks).
 std::vector<Eigen::Vector3d> SampleVisibleSurface(const Scene& scene, const PinholeCamera& camera,
                                                   const std::vector<Pose>& T_world_cameras, int stride_px,
                                                   double max_range_m);
