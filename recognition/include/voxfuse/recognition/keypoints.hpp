@@ -31,7 +31,7 @@ struct IssConfig {
 };
 
 enum class Harris3DResponse {
-  kHarris,  ///< det(C) - k * trace(C)^2 of the normal covariance C
+  kHarris,  ///< det(C) + k * (1 - trace(C)^2) (PCL's offset form; trace(C) = 1 for unit normals)
   kTomasi,  ///< smallest eigenvalue of C (Shi-Tomasi / KLT)
 };
 
@@ -43,7 +43,7 @@ struct Harris3DConfig {
   double non_max_radius_m = 0.01;  ///< suppression radius [m]; 0 disables non-maximum suppression
   Harris3DResponse response = Harris3DResponse::kHarris;
   double k = 0.04;            ///< Harris trace weight
-  double threshold = 1e-6;    ///< minimum response (unitless, normals are unit vectors)
+  double threshold = 1e-4;    ///< minimum response (unitless; an ideal 3-plane corner gives 1/27 Harris, 1/3 Tomasi)
   int min_neighbors = 5;      ///< points with fewer neighbours get no response
   int num_threads = 0;
 };
@@ -56,9 +56,9 @@ enum class Sift3DSignal {
 
 /// SIFT 3D (Lowe's DoG on a per-point scalar, as PCL's SIFTKeypoint): per octave o the cloud is voxel-downsampled
 /// at min_scale_m * 2^o; the scalar is Gaussian-smoothed at sigma_s = min_scale_m * 2^(o + s / scales_per_octave)
-/// for s = -1 .. scales_per_octave + 1; a point is a keypoint where a difference of adjacent smoothings is an
-/// extremum over its neighbours within sigma_s and over the adjacent scales, with |DoG| >= min_contrast.
-/// A keypoint maps back to the nearest input point.
+/// for s = -1 .. scales_per_octave + 1 (Gaussian weights over neighbours within 3 sigma_s); a point is a keypoint
+/// where a difference of adjacent smoothings is a strict extremum over its neighbours within 2 voxel sizes and
+/// over the adjacent scales, with |DoG| >= min_contrast. A keypoint maps back to the nearest input point.
 struct Sift3DConfig {
   double min_scale_m = 0.005;  ///< finest scale [m]
   int num_octaves = 3;
