@@ -3,6 +3,8 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <Eigen/Core>
+
 #include <charconv>
 #include <cstdint>
 #include <cstring>

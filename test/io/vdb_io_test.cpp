@@ -23,12 +23,12 @@ Volume MakeVolume(bool with_color) {
   Volume volume(config);
   if (with_color) volume.EnableColor();
   std::mt19937 rng(7);
-  std::uniform_int_distribution<int> coord(-200, 200);
+  std::uniform_int_distribution<int> coord(-60, 60);  // ~1000 leaves: quick, still many nodes
   std::uniform_real_distribution<float> sdf(-0.045f, 0.045f), w(0.5f, 100.0f), c(0.0f, 1.0f);
   auto tsdf = volume.tsdf().getAccessor();
   auto weight = volume.weight().getAccessor();
   for (int n = 0; n < 20000; ++n) {
-    const openvdb::Coord ijk(coord(rng), coord(rng), coord(rng) / 4);
+    const openvdb::Coord ijk(coord(rng), coord(rng), coord(rng) / 2);
     tsdf.setValue(ijk, sdf(rng));
     weight.setValue(ijk, w(rng));
     if (with_color) volume.color()->tree().setValue(ijk, openvdb::Vec3f(c(rng), c(rng), c(rng)));
