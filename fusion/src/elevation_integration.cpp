@@ -1,0 +1,285 @@
+#include <voxfuse/fusion/elevation_integration.hpp>
+
+#include <voxfuse/core/error.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace voxfuse {
+namespace {
+
+int ThreadCount(int requested) {
+#ifdef _OPENMP
+  return requested > 0 ? requested : omp_get_max_threads();
+#else
+  (void)requested;
+  return 1;
+#endif
+}
+
+int ThreadId() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+int TeamSize() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
+/// One point after transformation: its cell, height relative to the origin and measurement variance.
+struct RasterPoint {
+  std::int32_t i, j;
+  float z_m, noise_var_m2;
+};
+
+struct KeyIndex {
+  std::uint64_t key;   ///< compact cell key; kInvalid sorts after every cell
+  std::uint32_t index; ///< position in the input cloud
+};
+
+constexpr std::uint64_t kInvalid = std::numeric_limits<std::uint64_t>::max();
+
+/// Reused buffers (one set per calling thread) so repeated scans do not reallocate.
+struct Scratch {
+  std::vector<RasterPoint> points;
+  std::vector<KeyIndex> keys, keys_tmp;
+  std::vector<std::uint32_t> run_start;
+  std::vector<CellKey> run_keys;
+  std::vector<std::int32_t> positions;
+  std::vector<size_t> histogram;
+};
+
+/// Stable LSD radix sort on the low `bits` bits of the key (11-bit digits), parallel histogram and scatter over
+/// contiguous chunks so equal keys keep input order.
+void RadixSort(std::vector<KeyIndex>& a, std::vector<KeyIndex>& tmp, int bits, int threads, std::vector<size_t>& hist) {
+  constexpr int kDigitBits = 11;
+  constexpr size_t kBuckets = size_t{1} << kDigitBits;
+  const size_t n = a.size();
+  tmp.resize(n);
+  hist.assign(kBuckets * static_cast<size_t>(threads), 0);
+  for (int shift = 0; shift < bits; shift += kDigitBits) {
+    std::fill(hist.begin(), hist.end(), 0);
+#pragma omp parallel num_threads(threads)
+    {
+      const int t = ThreadId();
+      const int nt = TeamSize();  // may be below `threads`; chunks follow the real team
+      const size_t begin = n * t / nt, end = n * (t + 1) / nt;
+      size_t* h = &hist[kBuckets * t];
+      for (size_t q = begin; q < end; ++q) ++h[(a[q].key >> shift) & (kBuckets - 1)];
+#pragma omp barrier
+#pragma omp single
+      {
+        size_t sum = 0;  // offsets ordered by (digit, thread): stable
+        for (size_t d = 0; d < kBuckets; ++d)
+          for (int u = 0; u < nt; ++u) {
+            const size_t c = hist[kBuckets * u + d];
+            hist[kBuckets * u + d] = sum;
+            sum += c;
+          }
+      }
+      for (size_t q = begin; q < end; ++q) tmp[h[(a[q].key >> shift) & (kBuckets - 1)]++] = a[q];
+    }
+    a.swap(tmp);
+  }
+}
+
+/// Folds one cell's points (in input order) into its state: Welford or 1D Kalman, with Mahalanobis gating.
+void FuseRun(ElevationCell& cell, const RasterPoint* pts, const KeyIndex* run, size_t count, bool kalman,
+             const CloudIntegrationConfig& config, double timestamp_s, size_t& fused, size_t& gated) {
+  double mean = cell.mean_m, var = cell.variance_m2;
+  double lo = cell.min_m, hi = cell.max_m;
+  std::uint32_t n = cell.count, n_gated = cell.gated;
+  const double gate2 = config.gate_mahalanobis * config.gate_mahalanobis;
+  const double floor2 = config.gate_floor_m * config.gate_floor_m;
+  bool fresh = n == 0 && n_gated == 0;
+  for (size_t q = 0; q < count; ++q) {
+    const RasterPoint& p = pts[run[q].index];
+    const double z = p.z_m;
+    const double r = kalman ? std::max<double>(p.noise_var_m2, 1e-12) : 0.0;
+    if (fresh) {
+      lo = hi = z;
+      fresh = false;
+    } else {
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+    }
+    if (n == 0) {
+      mean = z;
+      var = r;
+      n = 1;
+      ++fused;
+      continue;
+    }
+    const double innovation = z - mean;
+    if (gate2 > 0.0 && n >= static_cast<std::uint32_t>(config.gate_min_count) &&
+        innovation * innovation > gate2 * (var + r + floor2)) {
+      ++n_gated;
+      ++gated;
+      continue;
+    }
+    if (kalman) {  // K = P / (P + R); mean += K (z - mean); P = (1 - K) P
+      const double k = var / (var + r);
+      mean += k * innovation;
+      var = (1.0 - k) * var;
+    } else {  // Welford: M2 = n var; M2' = M2 + delta (z - mean')
+      const double n1 = n + 1.0;
+      mean += innovation / n1;
+      var = (var * n + innovation * (z - mean)) / n1;
+    }
+    ++n;
+    ++fused;
+  }
+  cell.mean_m = static_cast<float>(mean);
+  cell.variance_m2 = static_cast<float>(var);
+  cell.min_m = static_cast<float>(lo);
+  cell.max_m = static_cast<float>(hi);
+  cell.count = n;
+  cell.gated = n_gated;
+  cell.time_s = timestamp_s;
+}
+
+void ValidateConfig(const CloudIntegrationConfig& c) {
+  Require(std::isfinite(c.noise_a_m) && c.noise_a_m >= 0 && std::isfinite(c.noise_b) && c.noise_b >= 0,
+          "CloudIntegrationConfig: noise_a_m and noise_b must be finite and >= 0");
+  Require(std::isfinite(c.gate_mahalanobis) && c.gate_mahalanobis >= 0,
+          "CloudIntegrationConfig.gate_mahalanobis must be >= 0");
+  Require(std::isfinite(c.gate_floor_m) && c.gate_floor_m >= 0, "CloudIntegrationConfig.gate_floor_m must be >= 0");
+  Require(c.gate_min_count >= 1, "CloudIntegrationConfig.gate_min_count must be >= 1");
+  Require(c.min_range_m >= 0 && c.max_range_m > c.min_range_m, "CloudIntegrationConfig: need 0 <= min_range_m < max_range_m");
+}
+
+}  // namespace
+
+CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points_sensor, const Pose& T_world_sensor,
+                                     double timestamp_s, const CloudIntegrationConfig& config) {
+  ValidateConfig(config);
+  Require(T_world_sensor.matrix().allFinite(), "IntegrateCloud: T_world_sensor is not finite");
+  CloudIntegrationStats stats;
+  const size_t n = points_sensor.size();
+  stats.points_in = n;
+  if (n == 0) return stats;
+  Require(n < std::numeric_limits<std::uint32_t>::max(), "IntegrateCloud: more than 2^32 points in one cloud");
+  const double cell = map.cell_size_m();
+  if (!map.has_origin()) {
+    for (const Eigen::Vector3d& p : points_sensor.points) {
+      const Eigen::Vector3d w = T_world_sensor * p;
+      if (!w.allFinite()) continue;
+      map.SetOrigin({std::floor(w.x() / cell) * cell, std::floor(w.y() / cell) * cell, std::floor(w.z())});
+      break;
+    }
+    if (!map.has_origin()) {
+      stats.points_dropped = n;
+      return stats;
+    }
+  }
+  const int threads = ThreadCount(config.num_threads);
+  const bool kalman = config.noise_a_m > 0.0 || config.noise_b > 0.0;
+  const Eigen::Vector3d origin = map.origin_world();
+  // Local frame = world shifted by -origin, composed in double before any point is touched.
+  const Eigen::Matrix3d R = T_world_sensor.linear();
+  const Eigen::Vector3d t = T_world_sensor.translation() - origin;
+  const Eigen::Vector3d sensor_local = config.sensor_origin_world.value_or(T_world_sensor.translation()) - origin;
+  const double inv_cell = 1.0 / cell;
+  constexpr double kLimit = 1 << 30;
+
+  static thread_local Scratch scratch;  // per calling thread; OpenMP workers reach it through `s`
+  Scratch& s = scratch;
+  s.points.resize(n);
+  s.keys.resize(n);
+  std::int32_t i_min = std::numeric_limits<std::int32_t>::max(), i_max = std::numeric_limits<std::int32_t>::min();
+  std::int32_t j_min = i_min, j_max = i_max;
+  const auto nn = static_cast<std::int64_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static) \
+    reduction(min : i_min, j_min) reduction(max : i_max, j_max)
+  for (std::int64_t q = 0; q < nn; ++q) {
+    const Eigen::Vector3d p = R * points_sensor.points[q] + t;
+    const double range = (p - sensor_local).norm();
+    const double fi = std::floor(p.x() * inv_cell), fj = std::floor(p.y() * inv_cell);
+    RasterPoint& rp = s.points[q];
+    if (!(std::isfinite(range) && range >= config.min_range_m && range <= config.max_range_m &&
+          std::abs(fi) < kLimit && std::abs(fj) < kLimit && std::isfinite(p.z()))) {
+      rp.i = std::numeric_limits<std::int32_t>::min();
+      continue;
+    }
+    rp.i = static_cast<std::int32_t>(fi);
+    rp.j = static_cast<std::int32_t>(fj);
+    rp.z_m = static_cast<float>(p.z());
+    const double sigma = config.noise_a_m + config.noise_b * range;
+    rp.noise_var_m2 = static_cast<float>(sigma * sigma);
+    i_min = std::min(i_min, rp.i);
+    i_max = std::max(i_max, rp.i);
+    j_min = std::min(j_min, rp.j);
+    j_max = std::max(j_max, rp.j);
+  }
+  if (i_min > i_max) {
+    stats.points_dropped = n;
+    return stats;
+  }
+  // Compact keys over the scan's bounding box: row-major in (i, j), which is also a cache-friendly tree order.
+  const std::uint64_t width = static_cast<std::uint64_t>(static_cast<std::int64_t>(j_max) - j_min + 1);
+  const std::uint64_t max_key = (static_cast<std::uint64_t>(static_cast<std::int64_t>(i_max) - i_min) + 1) * width;
+  int bits = 1;
+  while (bits < 64 && (max_key >> bits) != 0) ++bits;
+  const std::uint64_t invalid_key = max_key;  // one past the last cell, fits in `bits`
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t q = 0; q < nn; ++q) {
+    const RasterPoint& rp = s.points[q];
+    const std::uint64_t key =
+        rp.i == std::numeric_limits<std::int32_t>::min()
+            ? invalid_key
+            : static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) * width +
+                  static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.j) - j_min);
+    s.keys[q] = {key, static_cast<std::uint32_t>(q)};
+  }
+  RadixSort(s.keys, s.keys_tmp, bits, threads, s.histogram);
+
+  // Runs of equal keys = cells.
+  s.run_start.clear();
+  s.run_keys.clear();
+  size_t valid_end = n;
+  for (size_t q = 0; q < n; ++q) {
+    const std::uint64_t key = s.keys[q].key;
+    if (key == invalid_key) {
+      valid_end = q;
+      break;
+    }
+    if (q == 0 || key != s.keys[q - 1].key) {
+      s.run_start.push_back(static_cast<std::uint32_t>(q));
+      s.run_keys.push_back({static_cast<std::int32_t>(i_min + static_cast<std::int64_t>(key / width)),
+                            static_cast<std::int32_t>(j_min + static_cast<std::int64_t>(key % width))});
+    }
+  }
+  stats.points_dropped = n - valid_end;
+  s.run_start.push_back(static_cast<std::uint32_t>(valid_end));
+  stats.cells_created = map.FindOrInsertMany(s.run_keys, s.positions, threads);
+  stats.cells_touched = s.run_keys.size();
+
+  std::vector<ElevationCell>& cells = map.mutable_cells();
+  const auto runs = static_cast<std::int64_t>(s.run_keys.size());
+  size_t fused = 0, gated = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 256) reduction(+ : fused, gated)
+  for (std::int64_t r = 0; r < runs; ++r) {
+    const size_t begin = s.run_start[r], end = s.run_start[r + 1];
+    FuseRun(cells[static_cast<size_t>(s.positions[r])], s.points.data(), &s.keys[begin], end - begin, kalman, config,
+            timestamp_s, fused, gated);
+  }
+  stats.points_fused = fused;
+  stats.points_gated = gated;
+  return stats;
+}
+
+}  // namespace voxfuse

@@ -1,0 +1,11 @@
+# DEM tests: map statistics, file formats, simulator terrain, real LAS tile.
+voxfuse_add_test(test_dem_map SOURCES elevation_map_test.cpp DEPS voxfuse::fusion)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dem_io_test.cpp)
+  voxfuse_add_test(test_dem_io SOURCES dem_io_test.cpp DEPS voxfuse::fusion voxfuse::io)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dem_sim_test.cpp)
+  voxfuse_add_test(test_dem_sim SOURCES dem_sim_test.cpp DEPS voxfuse::fusion voxfuse::sim)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dem_las_test.cpp AND EXISTS ${PROJECT_SOURCE_DIR}/io/include/voxfuse/io/las.hpp)
+  voxfuse_add_test(test_dem_las SOURCES dem_las_test.cpp DEPS voxfuse::fusion voxfuse::io)
+endif()
