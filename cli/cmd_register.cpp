@@ -1,0 +1,127 @@
+// voxfuse register: align a source cloud to a target cloud (point/plane ICP) or to a TSDF (point-to-SDF).
+#include "args.hpp"
+#include "command.hpp"
+#include "json.hpp"
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/fusion/integrate_scan.hpp>
+#include <voxfuse/io/point_cloud_io.hpp>
+#include <voxfuse/io/trajectory_io.hpp>
+#include <voxfuse/io/vdb_io.hpp>
+#include <voxfuse/registration/icp.hpp>
+#include <voxfuse/registration/register_to_sdf.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+namespace voxfuse::cli {
+namespace {
+
+/// Point-to-SDF needs a volume: a .vdb map as is, or a cloud fused as one scan from its viewpoint.
+Volume TargetVolume(const std::filesystem::path& file, double voxel, double trunc, int threads) {
+  if (file.extension() == ".vdb") return io::LoadVolume(file);
+  const PointCloud target = io::ReadPointCloud(file);
+  if (target.empty()) throw Error(file.string() + ": target cloud has no points");
+  const Pose T_world_sensor = target.T_cloud_sensor.value_or(Pose::Identity());
+  const PointCloud points_sensor = Transformed(target, T_world_sensor.inverse());
+  Volume volume(VolumeConfig{voxel, trunc, "m"});
+  ScanIntegrationConfig sc;
+  sc.min_range_m = 0.0;
+  sc.max_range_m = 1e6;
+  sc.num_threads = threads;
+  IntegrateScan(volume, points_sensor, T_world_sensor, sc);
+  return volume;
+}
+
+int Run(const std::vector<std::string>& raw) {
+  Args args(
+      "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf] [--max-dist M]\n"
+      "                 [--final-dist M] [--source-voxel M] [--voxel M --trunc M] [--threads N] [--json]",
+      {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
+       {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
+       {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
+       {"method", "point (point-to-point ICP), plane (point-to-plane ICP) or sdf (point-to-SDF)", true, false,
+        "plane"},
+       {"max-dist", "ICP: first correspondence distance [m]", true, false, "0.5"},
+       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = max-dist)", true, false,
+        "0.05"},
+       {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
+       {"iterations", "Gauss-Newton steps per stage / level", true, false, "50"},
+       {"voxel", "sdf with a cloud target: voxel size of the volume fused from it [m]", true, false, "0.02"},
+       {"trunc", "sdf with a cloud target: truncation distance [m]", true, false, "0.08"},
+       {"threads", "threads (0 = all cores)", true, false, "0"},
+       {"json", "print one JSON object", false, false, ""}},
+      raw);
+  if (args.help()) {
+    std::cout << "Estimates T_target_source, the pose mapping source points into the target frame.\n"
+                 "  plane: point-to-plane ICP (target normals from the file, else PCA over 16 neighbours)\n"
+                 "  point: point-to-point ICP\n"
+                 "  sdf:   point-to-SDF against a TSDF: a .vdb target is used as is; a cloud target is first fused\n"
+                 "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
+                 "         volume of --voxel / --trunc.\n"
+                 "Suggested settings: Stanford bunny scans --max-dist 0.02 --final-dist 0.001;\n"
+                 "outdoor lidar --max-dist 1 --final-dist 0.25 --source-voxel 0.1.\n\n"
+              << args.HelpText();
+    return 0;
+  }
+  const std::string method = args.Get("method");
+  if (method != "point" && method != "plane" && method != "sdf")
+    throw UsageError("--method must be point, plane or sdf");
+  const long threads = args.GetInt("threads"), iterations = args.GetInt("iterations");
+  if (threads < 0) throw UsageError("--threads must be >= 0");
+  if (iterations < 1) throw UsageError("--iterations must be >= 1");
+  const Pose T_init = args.Has("init") ? io::ReadPoseMatrix(args.Get("init")) : Pose::Identity();
+  const PointCloud source = io::ReadPointCloud(args.Get("source"));
+
+  const auto start = std::chrono::steady_clock::now();
+  RegistrationResult result;
+  if (method == "sdf") {
+    const Volume volume =
+        TargetVolume(args.Get("target"), args.GetPositive("voxel"), args.GetPositive("trunc"), static_cast<int>(threads));
+    SdfRegistrationConfig c;
+    c.max_iterations = static_cast<int>(iterations);
+    c.num_threads = static_cast<int>(threads);
+    c.kernel.scale_m = 0.5 * volume.voxel_size_m();
+    result = RegisterToSdf(volume, source.points, T_init, c);
+  } else {
+    const PointCloud target = io::ReadPointCloud(args.Get("target"));
+    IcpConfig c;
+    c.max_correspondence_distance_m = args.GetPositive("max-dist");
+    c.final_correspondence_distance_m = args.GetDouble("final-dist");
+    if (c.final_correspondence_distance_m < 0 || c.final_correspondence_distance_m > c.max_correspondence_distance_m)
+      throw UsageError("--final-dist must be in [0, --max-dist]");
+    c.source_voxel_m = args.GetDouble("source-voxel");
+    if (c.source_voxel_m < 0) throw UsageError("--source-voxel must be >= 0");
+    c.max_iterations = static_cast<int>(iterations);
+    c.num_threads = static_cast<int>(threads);
+    result = method == "plane" ? IcpPointToPlane(source, target, T_init, c) : IcpPointToPoint(source, target, T_init, c);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  if (args.Has("json")) {
+    JsonObject json;
+    json.Add("method", method)
+        .Add("T_target_source", result.T_target_source)
+        .Add("iterations", result.iterations)
+        .Add("converged", result.converged)
+        .Add("points_used", result.points_used)
+        .Add("score", result.score)
+        .Add("rmse", result.rmse)
+        .Add("source_points", source.size())
+        .Add("seconds", seconds);
+    std::cout << json.str() << "\n";
+  } else {
+    std::cout << std::setprecision(9) << "T_target_source:\n" << result.T_target_source.matrix() << "\n"
+              << std::setprecision(6) << "method " << method << ", " << result.iterations << " iterations, "
+              << (result.converged ? "converged" : "NOT converged") << ", " << result.points_used
+              << " points used, score " << result.score << " m, rmse " << result.rmse << " m, " << seconds << " s\n";
+  }
+  return 0;
+}
+
+const bool kRegistered = RegisterCommand({"register", "align a cloud to a cloud (ICP) or to a TSDF map", Run});
+
+}  // namespace
+}  // namespace voxfuse::cli

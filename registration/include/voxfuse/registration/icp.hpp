@@ -1,0 +1,38 @@
+// Cloud-to-cloud ICP, point-to-point and point-to-plane, on the shared robust Gauss-Newton step.
+#pragma once
+
+#include <voxfuse/core/types.hpp>
+#include <voxfuse/registration/result.hpp>
+#include <voxfuse/registration/robust_kernel.hpp>
+
+namespace voxfuse {
+
+struct IcpConfig {
+  /// Correspondences farther apart than this are dropped [m]. ICP starts here and, each time it converges,
+  /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance).
+  double max_correspondence_distance_m = 0.5;
+  double final_correspondence_distance_m = 0.0;  ///< 0 = same as max (a single stage) [m]
+  int max_iterations = 50;                        ///< Gauss-Newton steps per stage
+  /// Kernel on the point-to-point distance / point-to-plane residual; scale 0 = the stage's correspondence
+  /// distance (Tukey then fades correspondences out smoothly towards the cut-off).
+  RobustKernel kernel{RobustKernelType::kTukey, 0.0};
+  double source_voxel_m = 0.0;     ///< voxel-downsample the source first (0 = use every point) [m]
+  int normal_k_neighbors = 16;     ///< PCA neighbourhood for target normals when the target has none
+  double translation_eps_m = 1e-5;  ///< a stage converges once an update moves less than this [m]
+  double rotation_eps_rad = 1e-5;   ///< and rotates less than this [rad]
+  int num_threads = 0;              ///< 0 = OpenMP default; results are identical for any count
+};
+
+/// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target).
+/// score = mean correspondence distance [m]; rmse over the same. Empty inputs return the initial pose with
+/// points_used = 0. @throw voxfuse::Error on an invalid config.
+RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
+                                   const Pose& T_target_source_init, const IcpConfig& config = {});
+
+/// Minimises sum rho(n_t . (T s - t)) with target normals (used when present, else estimated by PCA and
+/// oriented to target.T_cloud_sensor or the origin). score = mean |point-to-plane distance| [m].
+/// @throw voxfuse::Error on an invalid config.
+RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
+                                   const Pose& T_target_source_init, const IcpConfig& config = {});
+
+}  // namespace voxfuse

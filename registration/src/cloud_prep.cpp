@@ -1,0 +1,91 @@
+#include <voxfuse/registration/cloud_prep.hpp>
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/registration/cloud_kdtree.hpp>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace voxfuse {
+
+PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
+  Require(voxel_m > 0.0 && std::isfinite(voxel_m), "VoxelDownsample: voxel_m must be positive");
+  using Key = std::tuple<long long, long long, long long>;
+  std::vector<std::pair<Key, size_t>> keyed;
+  keyed.reserve(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d& p = cloud.points[i];
+    if (!p.allFinite()) continue;
+    keyed.push_back({Key{static_cast<long long>(std::floor(p.x() / voxel_m)),
+                         static_cast<long long>(std::floor(p.y() / voxel_m)),
+                         static_cast<long long>(std::floor(p.z() / voxel_m))},
+                     i});
+  }
+  std::sort(keyed.begin(), keyed.end());
+  PointCloud out;
+  out.T_cloud_sensor = cloud.T_cloud_sensor;
+  const bool normals = cloud.HasNormals();
+  const bool colors = !cloud.colors.empty() && cloud.colors.size() == cloud.size();
+  for (size_t a = 0; a < keyed.size();) {
+    size_t b = a;
+    Eigen::Vector3d sum_p = Eigen::Vector3d::Zero(), sum_n = Eigen::Vector3d::Zero();
+    Eigen::Vector3f sum_c = Eigen::Vector3f::Zero();
+    for (; b < keyed.size() && std::get<0>(keyed[b].first) == std::get<0>(keyed[a].first) &&
+           keyed[b].first == keyed[a].first;
+         ++b) {
+      const size_t i = keyed[b].second;
+      sum_p += cloud.points[i];
+      if (normals) sum_n += cloud.normals[i];
+      if (colors) sum_c += cloud.colors[i];
+    }
+    const double n = static_cast<double>(b - a);
+    out.points.push_back(sum_p / n);
+    if (normals) out.normals.push_back(sum_n.norm() > 0 ? Eigen::Vector3d(sum_n.normalized()) : sum_n);
+    if (colors) out.colors.push_back(sum_c / static_cast<float>(n));
+    a = b;
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
+                                                         const RegistrationNormalsConfig& config) {
+  Require(config.k_neighbors >= 3, "RegistrationNormalsConfig.k_neighbors must be at least 3");
+  const CloudKdTree tree(cloud.points);
+  const Eigen::Vector3d viewpoint =
+      cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> normals(cloud.size(), Eigen::Vector3d::Zero());
+#ifdef _OPENMP
+  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
+#endif
+  for (long i = 0; i < static_cast<long>(cloud.size()); ++i) {
+    const Eigen::Vector3d& p = cloud.points[static_cast<size_t>(i)];
+    const auto neighbours = tree.KNearest(p, config.k_neighbors, config.max_radius_m);
+    if (neighbours.size() < 3) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& [j, d2] : neighbours) mean += tree.point(j);
+    mean /= static_cast<double>(neighbours.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& [j, d2] : neighbours) {
+      const Eigen::Vector3d d = tree.point(j) - mean;
+      cov.noalias() += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
+    Eigen::Vector3d n = eig.eigenvectors().col(0);
+    if (!n.allFinite() || n.norm() < 0.5) continue;
+    n.normalize();
+    if (n.dot(viewpoint - p) < 0.0) n = -n;
+    normals[static_cast<size_t>(i)] = n;
+  }
+  return normals;
+}
+
+}  // namespace voxfuse
