@@ -6,3 +6,9 @@ find_package(TBB REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
+
+# PCL (test oracle and benchmark peer only) pulls in Debian's VTK, whose exported targets name MPI::MPI_C:
+# find MPI (it needs the C language) here, at the top level, so find_package(PCL) works in any subdirectory.
+if(VOXFUSE_BUILD_TESTS OR VOXFUSE_BUILD_BENCHMARKS)
+  find_package(MPI QUIET COMPONENTS C)
+endif()
