@@ -44,6 +44,12 @@ Scene MakeRoomScene(std::uint32_t seed) {
       box(At({table.x() + sx * 0.36, table.y() + sy * 0.26, leg_half}), {0.02, 0.02, leg_half});
     }
   }
+  // A bookcase beside the sofa and a floor lamp in the (+x, -y) corner: edges facing along x.
+  const double book_h = 0.8 * s();
+  box(At({-0.55 + j(0.08), -1.35, book_h}), {0.25, 0.15, book_h});
+  const Vector3d lamp(1.55 + j(0.1), -1.15 + j(0.1), 0.0);
+  scene.Add(std::make_shared<Cylinder>(lamp, lamp + Vector3d(0, 0, 1.5), 0.04));
+  scene.Add(std::make_shared<Cylinder>(lamp + Vector3d(0, 0, 1.4), lamp + Vector3d(0, 0, 1.7), 0.18));
   // Centre: a cylindrical pedestal carrying a ball, and a turned crate on the floor.
   const Vector3d ped(0.1 + j(0.05), 0.05 + j(0.05), 0.0);
   const double ped_h = 0.7 * s();

@@ -39,14 +39,14 @@ std::vector<Pose> ViewpointGrid(const Pose& T_world_plane, int rows, int cols, d
 
 std::vector<Pose> RoomViewpoints(int count) {
   Require(count >= 1, "RoomViewpoints: count must be >= 1");
-  // The eye moves along an ellipse (semi-axes 1.0 x 0.6 m) round the room centre, 0.03 rad per frame
-  // (1.8 to 3.0 cm), bobbing in height, and looks across the room a little ahead of the opposite point:
+  // The eye moves along an ellipse (semi-axes 1.0 x 0.65 m) round the room centre, 0.027 rad per frame
+  // (1.8 to 2.7 cm, at most ~2.3 degrees of rotation), bobbing in height, and looks across the room a little ahead of the opposite point:
   // the view always holds the far walls, the floor, a corner or furniture and the central objects.
   std::vector<Pose> poses;
   poses.reserve(count);
   for (int i = 0; i < count; ++i) {
-    const double phi = 0.03 * i;
-    const Eigen::Vector3d eye(1.0 * std::cos(phi), 0.6 * std::sin(phi), 1.3 + 0.08 * std::sin(2.0 * phi));
+    const double phi = 0.027 * i;
+    const Eigen::Vector3d eye(1.0 * std::cos(phi), 0.65 * std::sin(phi), 1.3 + 0.08 * std::sin(2.0 * phi));
     const Eigen::Vector3d target(-1.2 * std::cos(phi + 0.35), -0.9 * std::sin(phi + 0.35),
                                  0.75 + 0.15 * std::sin(3.0 * phi));
     poses.push_back(LookAtZUp(eye, target));

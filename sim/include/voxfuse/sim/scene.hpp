@@ -44,8 +44,19 @@ class Scene {
   std::vector<ScenePart> parts;  ///< ground truth of the parts placed in the scene
 
  private:
+  struct Node {  // bounding-volume hierarchy over the bounded shapes, rebuilt by Add()
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  ///< children (inner node)
+    int first = 0, count = 0;   ///< range in order_ (leaf when count > 0)
+  };
+  void Rebuild();
+  int BuildNode(int first, int count);
+
   std::vector<std::shared_ptr<const Shape>> shapes_;
   std::vector<Eigen::AlignedBox3d> bounds_;
+  std::vector<Node> nodes_;
+  std::vector<int> order_;      ///< shape indices, leaves' ranges
+  std::vector<int> unbounded_;  ///< shapes with infinite bounds (half-spaces), tested for every ray
 };
 
 struct EngineSceneConfig {
