@@ -1,0 +1,36 @@
+// Projective TSDF integration of a pinhole depth image (optionally with colour) into a Volume.
+#pragma once
+
+#include <voxfuse/core/volume.hpp>
+#include <voxfuse/fusion/integration_config.hpp>
+
+namespace voxfuse {
+
+struct DepthIntegrationConfig {
+  double min_depth_m = 0.1;    ///< pixels with depth below this are invalid [m]
+  double max_depth_m = 5.0;    ///< pixels with depth above this are invalid [m]
+  Weighting weighting = Weighting::kConstant;
+  float max_weight = 256.0f;   ///< weights saturate here, so later observations can overwrite old ones
+  bool space_carving = false;  ///< also clear (set to +truncation) voxels in front of the band, back to min_depth
+  int num_threads = 0;         ///< 0 = OpenMP default
+};
+
+/// Fuses one depth image (z-depth in metres, 0 / NaN / Inf = invalid) seen from T_world_camera.
+///
+/// Visits the 8^3 leaves that the truncation band [depth - truncation, depth + truncation] of the valid
+/// pixels reaches (with space_carving: every leaf between min_depth and depth + truncation). Every voxel of
+/// those leaves whose centre projects (nearest pixel) onto a valid pixel is updated with
+/// sdf = (depth along the ray) - (distance of the voxel along the ray), clamped to +truncation, unless
+/// sdf < -truncation (occluded: left alone). So every voxel of the band is updated, and free space is cleared
+/// wherever a visited leaf reaches it. The update is the weighted running average of the TSDF (and of the
+/// colour when `color` is given, which enables the volume's colour grid), the weight capped at max_weight.
+/// Leaves are updated in parallel over OpenMP threads. Voxels never updated stay inactive; no empty leaf is
+/// left behind.
+/// Deterministic: the result does not depend on num_threads.
+/// @throw voxfuse::Error (before anything is written) when the depth or colour size differs from the camera,
+/// the camera, pose or depth range is invalid, or the viewing frustum leaves the volume's index range.
+IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const PinholeCamera& camera,
+                                const Pose& T_world_camera, const DepthIntegrationConfig& config = {},
+                                const RgbImage* color = nullptr);
+
+}  // namespace voxfuse

@@ -1,0 +1,146 @@
+#include <voxfuse/fusion/integrate_depth.hpp>
+
+#include <voxfuse/core/error.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "common.hpp"
+#include "depth_leaves.hpp"
+
+namespace voxfuse {
+namespace {
+
+using fusion_detail::kLeafDim;
+
+/// Everything the per-leaf kernel needs, in float for speed.
+struct DepthKernel {
+  const float* depth = nullptr;
+  const std::uint8_t* rgb = nullptr;
+  int width = 0, height = 0;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  float min_depth = 0, max_depth = 0, trunc = 0, max_weight = 0;
+  Weighting weighting = Weighting::kConstant;
+  Eigen::Matrix3f R_cw_vs;  // rotation world->camera times voxel size: camera-frame step per index step
+  Eigen::Vector3d t_cw;
+  Eigen::Matrix3d R_cw;
+  double voxel = 0;
+
+  /// Updates every voxel of leaf slot i that the image observes; returns the number of updates.
+  size_t Run(fusion_detail::LeafBatch& batch, size_t i) const {
+    const openvdb::Coord& o = batch.origin(i);
+    const Eigen::Vector3f base =
+        (R_cw * (Eigen::Vector3d(o.x(), o.y(), o.z()) * voxel) + t_cw).cast<float>();
+    const Eigen::Vector3f ax = R_cw_vs.col(0), ay = R_cw_vs.col(1), az = R_cw_vs.col(2);
+    fusion_detail::LeafView view;
+    bool have_leaf = false;
+    size_t updates = 0;
+    for (int x = 0; x < kLeafDim; ++x) {
+      for (int y = 0; y < kLeafDim; ++y) {
+        Eigen::Vector3f p = base + static_cast<float>(x) * ax + static_cast<float>(y) * ay;
+        const openvdb::Index row = static_cast<openvdb::Index>((x << 6) | (y << 3));
+        for (int z = 0; z < kLeafDim; ++z, p += az) {
+          if (p.z() <= 1e-4f) continue;
+          const float inv_z = 1.0f / p.z();
+          const float uf = fx * p.x() * inv_z + cx + 0.5f, vf = fy * p.y() * inv_z + cy + 0.5f;
+          if (!(uf >= 0.0f && vf >= 0.0f && uf < static_cast<float>(width) && vf < static_cast<float>(height)))
+            continue;
+          const size_t pix = static_cast<size_t>(static_cast<int>(vf)) * width + static_cast<int>(uf);
+          const float d = depth[pix];
+          if (!(d >= min_depth && d <= max_depth)) continue;  // also rejects 0, NaN, Inf
+          const float dz = d - p.z();
+          // Along-ray sdf = dz * |p| / z with |p| / z >= 1: cheap tests before the square root.
+          if (dz < -trunc) continue;
+          float sdf = trunc;
+          if (dz > trunc) {
+            if (p.z() < min_depth) continue;  // free space is only cleared from min_depth on
+          } else {
+            sdf = dz * std::sqrt(p.squaredNorm()) * inv_z;
+            if (sdf < -trunc) continue;
+            sdf = std::min(sdf, trunc);
+          }
+          const float w = fusion_detail::SampleWeight(weighting, sdf, trunc);
+          if (w <= 0.0f) continue;
+          if (!have_leaf) view = fusion_detail::MakeView(batch.Acquire(i)), have_leaf = true;
+          float rgb_f[3];
+          const float* rgb_ptr = nullptr;
+          if (rgb) {
+            const std::uint8_t* c = rgb + pix * 3;
+            rgb_f[0] = c[0] / 255.0f, rgb_f[1] = c[1] / 255.0f, rgb_f[2] = c[2] / 255.0f;
+            rgb_ptr = rgb_f;
+          }
+          fusion_detail::UpdateVoxel(view, row | static_cast<openvdb::Index>(z), sdf, w, max_weight, rgb_ptr);
+          ++updates;
+        }
+      }
+    }
+    return updates;
+  }
+};
+
+void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera,
+              const DepthIntegrationConfig& config, const RgbImage* color) {
+  const std::string fn = "IntegrateDepth";
+  fusion_detail::ValidateCommon(fn, volume, T_world_camera, config.min_depth_m, config.max_depth_m,
+                                config.max_weight, config.num_threads, "depth");
+  Require(camera.width > 0 && camera.height > 0 && std::isfinite(camera.fx) && std::isfinite(camera.fy) &&
+              camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.cx) && std::isfinite(camera.cy),
+          fn + ": invalid camera (need positive size and focal lengths, finite principal point)");
+  Require(depth.width == camera.width && depth.height == camera.height &&
+              depth.data.size() == static_cast<size_t>(depth.width) * depth.height,
+          fn + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
+              " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  if (color)
+    Require(color->width == camera.width && color->height == camera.height &&
+                color->data.size() == static_cast<size_t>(color->width) * color->height * 3,
+            fn + ": colour image is " + std::to_string(color->width) + "x" + std::to_string(color->height) +
+                " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
+}
+
+}  // namespace
+
+IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const PinholeCamera& camera,
+                                const Pose& T_world_camera, const DepthIntegrationConfig& config,
+                                const RgbImage* color) {
+  Validate(volume, depth_m, camera, T_world_camera, config, color);
+  const int threads = fusion_detail::ThreadCount(config.num_threads);
+  fusion_detail::DepthBand band{volume.voxel_size_m(), volume.truncation_m(), config.min_depth_m,
+                                config.max_depth_m, config.space_carving};
+  // Read-only up to here: a thrown error leaves the volume untouched.
+  fusion_detail::DepthLeaves leaves =
+      fusion_detail::CollectDepthLeaves(depth_m, camera, T_world_camera, band, threads);
+  IntegrationStats stats;
+  stats.points = leaves.valid_pixels;
+  if (leaves.origins.empty()) return stats;
+
+  if (color) volume.EnableColor();
+  fusion_detail::LeafBatch batch(volume, std::move(leaves.origins), color != nullptr);
+  DepthKernel k;
+  k.depth = depth_m.data.data();
+  k.rgb = color ? color->data.data() : nullptr;
+  k.width = camera.width, k.height = camera.height;
+  k.fx = static_cast<float>(camera.fx), k.fy = static_cast<float>(camera.fy);
+  k.cx = static_cast<float>(camera.cx), k.cy = static_cast<float>(camera.cy);
+  k.min_depth = static_cast<float>(config.min_depth_m), k.max_depth = static_cast<float>(config.max_depth_m);
+  k.trunc = static_cast<float>(volume.truncation_m()), k.max_weight = config.max_weight;
+  k.weighting = config.weighting;
+  k.R_cw = T_world_camera.linear().transpose();
+  k.t_cw = -(k.R_cw * T_world_camera.translation());
+  k.voxel = volume.voxel_size_m();
+  k.R_cw_vs = (k.R_cw * k.voxel).cast<float>();
+
+  size_t updates = 0, touched = 0;
+  const long long n = static_cast<long long>(batch.size());
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : updates, touched)
+  for (long long i = 0; i < n; ++i) {
+    const size_t u = k.Run(batch, static_cast<size_t>(i));
+    updates += u;
+    touched += u > 0 ? 1 : 0;
+  }
+  batch.Commit();
+  stats.voxel_updates = updates;
+  stats.leaves_touched = touched;
+  return stats;
+}
+
+}  // namespace voxfuse

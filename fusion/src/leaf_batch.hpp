@@ -1,0 +1,52 @@
+// Internal: the set of 8^3 leaves one integration call may write, shared by the depth and scan integrators.
+#pragma once
+
+#include <voxfuse/core/volume.hpp>
+
+#include <memory>
+#include <vector>
+
+namespace voxfuse::fusion_detail {
+
+using FloatLeaf = Volume::Grid::TreeType::LeafNodeType;
+using ColorLeaf = openvdb::Vec3fGrid::TreeType::LeafNodeType;
+constexpr int kLeafDim = static_cast<int>(FloatLeaf::DIM);  // 8
+
+/// Direct buffer access to one leaf of each grid (colour may be null).
+struct LeafRefs {
+  FloatLeaf* tsdf = nullptr;
+  FloatLeaf* weight = nullptr;
+  ColorLeaf* color = nullptr;
+};
+
+/// Leaves of a batch: existing ones are written in place; missing ones are allocated on first write (from any
+/// thread, one slot per thread at a time) and inserted by Commit(), so no empty leaf is ever added to the tree.
+class LeafBatch {
+ public:
+  /// `origins` sorted and unique. Probes the existing leaves (read-only).
+  LeafBatch(Volume& volume, std::vector<openvdb::Coord> origins, bool with_color);
+  LeafBatch(const LeafBatch&) = delete;
+  LeafBatch& operator=(const LeafBatch&) = delete;
+  ~LeafBatch();
+
+  size_t size() const { return origins_.size(); }
+  const openvdb::Coord& origin(size_t i) const { return origins_[i]; }
+  /// Leaf pointers of slot i, allocating background leaves if the volume has none there. Not thread-safe for
+  /// the same slot; different slots may be acquired concurrently.
+  LeafRefs Acquire(size_t i);
+  /// Inserts the newly allocated leaves that received an active voxel; frees the rest. Serial.
+  void Commit();
+
+ private:
+  struct Slot {
+    LeafRefs refs;
+    bool is_new = false;
+  };
+  Volume& volume_;
+  std::vector<openvdb::Coord> origins_;
+  std::vector<Slot> slots_;
+  bool with_color_;
+  float tsdf_background_;
+};
+
+}  // namespace voxfuse::fusion_detail
