@@ -32,6 +32,33 @@ HeightField::HeightField(double half_size_m, double base_m, std::vector<Wave> wa
   min_height_ = base_ - down;
   max_height_ = base_ + up;
   bottom_ = min_height_ - 1.0;
+  // Per-cell upper bounds from the Taylor bound about the cell centre c:
+  // h(p) <= h(c) + |h_x| a + |h_y| a + curvature / 2 * 2 a^2 for |p - c|_inf <= a (a = half the cell).
+  cells_ = std::max(1, static_cast<int>(std::ceil(2.0 * half_size_ / kCellSize)));
+  cell_size_ = 2.0 * half_size_ / cells_;
+  const double a = 0.5 * cell_size_;
+  cell_top_.resize(static_cast<size_t>(cells_) * cells_);
+  for (int j = 0; j < cells_; ++j) {
+    for (int i = 0; i < cells_; ++i) {
+      Eigen::Vector2d g;
+      const double h = Height(-half_size_ + (i + 0.5) * cell_size_, -half_size_ + (j + 0.5) * cell_size_, &g);
+      cell_top_[static_cast<size_t>(j) * cells_ + i] = h + g.cwiseAbs().sum() * a + curvature_ * a * a;
+    }
+  }
+}
+
+double HeightField::CellExit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t, double* top) const {
+  const double x = o.x() + t * d.x(), y = o.y() + t * d.y();
+  const int i = std::clamp(static_cast<int>(std::floor((x + half_size_) / cell_size_)), 0, cells_ - 1);
+  const int j = std::clamp(static_cast<int>(std::floor((y + half_size_) / cell_size_)), 0, cells_ - 1);
+  *top = cell_top_[static_cast<size_t>(j) * cells_ + i];
+  double t_exit = detail::kInf;
+  const double lo[2] = {-half_size_ + i * cell_size_, -half_size_ + j * cell_size_};
+  for (int k = 0; k < 2; ++k) {
+    if (d[k] > 0.0) t_exit = std::min(t_exit, (lo[k] + cell_size_ - o[k]) / d[k]);
+    if (d[k] < 0.0) t_exit = std::min(t_exit, (lo[k] - o[k]) / d[k]);
+  }
+  return t_exit;
 }
 
 double HeightField::Height(double x, double y) const { return Height(x, y, nullptr); }
@@ -82,6 +109,37 @@ double HeightField::SignedDistance(const Eigen::Vector3d& p) const {
   return std::max(graph, box_sdf);
 }
 
+namespace {
+
+// Root of f in [a, b] with g(a) = sign f(a) > 0 > g(b): regula falsi with the Illinois modification
+// (superlinear), stopping when |f| <= tolerance or the bracket is below 1e-12 m.
+template <typename Eval>
+double Refine(const Eval& eval, double a, double ga, double b, double gb, double sign) {
+  constexpr double kTolerance = 1e-10;
+  int side = 0;
+  for (int k = 0; k < 100; ++k) {
+    double m = (a * gb - b * ga) / (gb - ga);
+    if (!(m > a && m < b)) m = 0.5 * (a + b);
+    double unused;
+    const double gm = sign * eval(m, &unused);
+    if (std::abs(gm) <= kTolerance || b - a < 1e-12) return m;
+    if (gm > 0.0) {
+      a = m;
+      ga = gm;
+      if (side == 1) gb *= 0.5;
+      side = 1;
+    } else {
+      b = m;
+      gb = gm;
+      if (side == -1) ga *= 0.5;
+      side = -1;
+    }
+  }
+  return b;
+}
+
+}  // namespace
+
 double HeightField::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
                               double t_max) const {
   double t_enter, t_exit;
@@ -119,19 +177,16 @@ double HeightField::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d
       const double denom = -dg + std::sqrt(dg * dg + 2.0 * curv * g);
       step = std::max(g / lip, denom > 0.0 ? 2.0 * g / denom : detail::kInf);
     }
+    if (sign > 0.0 && g > 0.0) {  // above: skip the rest of the cell when the ray stays over its bound
+      double top;
+      const double t_cell = std::min(CellExit(o, d, t, &top), t_end);
+      if (t_cell > t && std::min(o.z() + t * d.z(), o.z() + t_cell * d.z()) > top) step = std::max(step, t_cell - t);
+    }
     step = std::max(step, 1e-5 + 1e-4 * std::abs(t));  // may cross a grazed crest: bracketed below
     const double t_next = std::min(t + step, t_end);
     double df_next;
     const double f_next = eval(t_next, &df_next);
-    if (sign * f_next < 0.0) {  // crossed: bisect [t, t_next]
-      double a = t, b = t_next;
-      for (int k = 0; k < 80 && b - a > 1e-12; ++k) {
-        const double m = 0.5 * (a + b);
-        double unused;
-        (sign * eval(m, &unused) < 0.0 ? b : a) = m;
-      }
-      return 0.5 * (a + b) > t_min ? 0.5 * (a + b) : b;
-    }
+    if (sign * f_next < 0.0) return Refine(eval, t, sign * f, t_next, sign * f_next, sign);
     t = t_next;
     f = f_next;
     df = df_next;

@@ -112,8 +112,9 @@ class HalfSpace final : public Shape {
 /// as the solid {|x|, |y| <= half_size, bottom <= z <= Height(x, y)}.
 /// SignedDistance: exact near the top surface (Gauss-Newton closest point on the graph, valid while the
 /// distance is below the radius of curvature, metres to tens of metres here); near the sides and bottom it is
-/// max(graph, box), a lower bound of the true distance outside. Intersect: conservative Lipschitz stepping,
-/// then bisection to 1e-10 m; a ray grazing a crest by less than ~1e-4 * t may miss it.
+/// max(graph, box), a lower bound of the true distance outside. Intersect: steps that provably cannot cross
+/// the surface (Lipschitz and curvature bounds, and per-cell height bounds on a 0.5 m grid), then bisection;
+/// hits have |z - h| <= 1e-10 m. A ray grazing a crest by less than ~1e-4 * t may miss it.
 class HeightField final : public Shape {
  public:
   struct Wave {
@@ -141,12 +142,19 @@ class HeightField final : public Shape {
   Eigen::AlignedBox3d Bounds() const override;
 
  private:
+  static constexpr double kCellSize = 0.5;  ///< target size of the cells with a height bound [m]
+  /// Where the ray at t leaves its cell; *top = the cell's height bound.
+  double CellExit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t, double* top) const;
+
   double half_size_, base_;
   std::vector<Wave> waves_;
   std::vector<Bump> bumps_;
   double min_height_, max_height_, bottom_;
   double lipschitz_;  ///< bound on |grad h|
   double curvature_;  ///< bound on the spectral norm of the Hessian of h [1/m]
+  int cells_ = 1;     ///< cells per side of the bound grid
+  double cell_size_ = 0.0;
+  std::vector<double> cell_top_;  ///< upper bound of h over each cell, row-major in y
 };
 
 }  // namespace voxfuse::sim
