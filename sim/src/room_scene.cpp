@@ -50,6 +50,10 @@ Scene MakeRoomScene(std::uint32_t seed) {
   const Vector3d lamp(1.55 + j(0.1), -1.15 + j(0.1), 0.0);
   scene.Add(std::make_shared<Cylinder>(lamp, lamp + Vector3d(0, 0, 1.5), 0.04));
   scene.Add(std::make_shared<Cylinder>(lamp + Vector3d(0, 0, 1.4), lamp + Vector3d(0, 0, 1.7), 0.18));
+  // A floor-to-ceiling pillar in the +y wall and a turned armchair-sized block beside it: x-facing and
+  // oblique faces where the +y wall would otherwise dominate the view.
+  box(At({0.2 + j(0.05), 1.38, 1.25}), {0.12, 0.12, 1.25});
+  box(At({0.75 + j(0.08), 1.15, 0.4}, 0.5 + j(0.15)), {0.3, 0.28, 0.4});
   // Centre: a cylindrical pedestal carrying a ball, and a turned crate on the floor.
   const Vector3d ped(0.1 + j(0.05), 0.05 + j(0.05), 0.0);
   const double ped_h = 0.7 * s();

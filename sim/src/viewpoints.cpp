@@ -47,7 +47,7 @@ std::vector<Pose> RoomViewpoints(int count) {
   for (int i = 0; i < count; ++i) {
     const double phi = 0.027 * i;
     const Eigen::Vector3d eye(1.0 * std::cos(phi), 0.65 * std::sin(phi), 1.3 + 0.08 * std::sin(2.0 * phi));
-    const Eigen::Vector3d target(-1.2 * std::cos(phi + 0.35), -0.9 * std::sin(phi + 0.35),
+    const Eigen::Vector3d target(-1.2 * std::cos(phi + 0.7), -0.9 * std::sin(phi + 0.7),
                                  0.75 + 0.15 * std::sin(3.0 * phi));
     poses.push_back(LookAtZUp(eye, target));
   }

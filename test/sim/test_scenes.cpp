@@ -135,8 +135,8 @@ Vector3d Normal(const Scene& scene, const Vector3d& p) {
 }
 
 TEST(RoomScene, ViewpointsMoveSmoothlyAndSeeWellConditionedStructure) {
-  const std::vector<Pose> poses = RoomViewpoints(60);
-  ASSERT_EQ(poses.size(), 60u);
+  const std::vector<Pose> poses = RoomViewpoints(240);  // more than one full loop
+  ASSERT_EQ(poses.size(), 240u);
   for (size_t i = 1; i < poses.size(); ++i) {
     const Pose step = poses[i - 1].inverse() * poses[i];
     EXPECT_GT(step.translation().norm(), 0.015);
@@ -147,8 +147,10 @@ TEST(RoomScene, ViewpointsMoveSmoothlyAndSeeWellConditionedStructure) {
   PinholeCamera cam;
   for (std::uint32_t seed : {0u, 1u, 2u}) {
     const Scene room = MakeRoomScene(seed);
-    for (size_t i = 0; i < poses.size(); i += 6) {
+    for (size_t i = 0; i < poses.size(); ++i) {
       EXPECT_GT(room.SignedDistance(poses[i].translation()), 0.4) << "seed " << seed << " view " << i;
+    }
+    for (size_t i = 0; i < poses.size(); i += 8) {
       const std::vector<Vector3d> hits = SampleVisibleSurface(room, cam, {poses[i]}, 16, 5.0);
       EXPECT_GT(hits.size(), 0.9 * 40 * 30);  // nearly every pixel sees structure within 5 m
       // Point-to-plane tracking is well conditioned in translation when the normals span 3D.
