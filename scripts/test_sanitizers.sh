@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The test suite again under AddressSanitizer and UndefinedBehaviorSanitizer (cases labelled "slow" skipped).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install_deps.sh
+cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXFUSE_SANITIZE=address,undefined \
+  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF
+cmake --build build-sanitize -j"$(nproc)"
+# OpenMP's runtime keeps thread pools alive at exit; leak reports from it are not ours.
+export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" -LE slow
