@@ -1,4 +1,4 @@
-// SIFT 3D: difference-of-Gaussians scale space of a per-point scalar on voxel-downsampled octaves.
+// SIFT 3D: difference-of-Gaussians scale space of a per-point scalar on pose-independent subsampled octaves.
 #include "voxfuse/recognition/keypoints.hpp"
 
 #include "keypoint_support.hpp"
@@ -10,7 +10,6 @@
 #include <limits>
 #include <cmath>
 #include <cstdint>
-#include <map>
 
 namespace voxfuse::recognition {
 namespace {
@@ -40,35 +39,52 @@ std::vector<double> Signal(const PointCloud& cloud, const Sift3DConfig& config) 
 }
 
 struct Octave {
+  std::vector<int> index;  // input index of each sample
   std::vector<Eigen::Vector3d> points;
   std::vector<double> signal;
 };
 
-/// Voxel-grid average of positions and signal; cells ordered by their integer coordinates (deterministic).
-Octave Downsample(const PointCloud& cloud, const std::vector<double>& f, double voxel) {
-  struct Acc {
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    double f = 0.0;
-    int n = 0;
-  };
-  std::map<std::array<std::int64_t, 3>, Acc> cells;
-  for (size_t i = 0; i < cloud.points.size(); ++i) {
-    const Eigen::Vector3d& p = cloud.points[i];
-    if (!p.allFinite() || !std::isfinite(f[i])) continue;
-    const std::array<std::int64_t, 3> key{static_cast<std::int64_t>(std::floor(p.x() / voxel)),
-                                          static_cast<std::int64_t>(std::floor(p.y() / voxel)),
-                                          static_cast<std::int64_t>(std::floor(p.z() / voxel))};
-    Acc& a = cells[key];
-    a.p += p;
-    a.f += f[i];
-    ++a.n;
-  }
+/// Samples at least `spacing` apart, taken greedily in index order (a point is taken unless an earlier sample lies
+/// within `spacing`): unlike a voxel grid this does not depend on the cloud's pose. The sample's signal is the mean
+/// over the input points within spacing / 2.
+Octave Subsample(const PointCloud& cloud, const std::vector<double>& f, const KdTree& tree, double spacing) {
+  const size_t n = cloud.points.size();
+  std::vector<char> covered(n, 0);
+  std::vector<int> idx;
+  std::vector<double> sq;
   Octave o;
-  for (const auto& [key, a] : cells) {
-    o.points.push_back(a.p / a.n);
-    o.signal.push_back(a.f / a.n);
+  for (size_t i = 0; i < n; ++i) {
+    if (covered[i] || !cloud.points[i].allFinite() || !std::isfinite(f[i])) continue;
+    tree.RadiusSearch(cloud.points[i], spacing, idx, sq);
+    double sum = 0.0;
+    int count = 0;
+    for (size_t j = 0; j < idx.size(); ++j) {
+      covered[idx[j]] = 1;
+      if (sq[j] <= 0.25 * spacing * spacing && std::isfinite(f[idx[j]])) {
+        sum += f[idx[j]];
+        ++count;
+      }
+    }
+    o.index.push_back(static_cast<int>(i));
+    o.points.push_back(cloud.points[i]);
+    o.signal.push_back(sum / count);  // count >= 1: the point itself
   }
   return o;
+}
+
+/// Gaussian-weighted mean of `signal` over the neighbours (idx, squared distances sq) within 3 sigma.
+double Smooth(const std::vector<int>& idx, const std::vector<double>& sq, const std::vector<double>& signal,
+              double sigma) {
+  const double r2 = 9.0 * sigma * sigma;
+  const double inv = -0.5 / (sigma * sigma);
+  double num = 0.0, den = 0.0;
+  for (size_t j = 0; j < idx.size(); ++j) {
+    if (sq[j] > r2) continue;
+    const double w = std::exp(sq[j] * inv);
+    num += w * signal[idx[j]];
+    den += w;
+  }
+  return den > 0.0 ? num / den : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
@@ -87,13 +103,13 @@ std::vector<int> Sift3D(const PointCloud& cloud, const Sift3DConfig& config) {
   std::vector<int> out;
 
   for (int oct = 0; oct < config.num_octaves; ++oct) {
-    const double voxel = config.min_scale_m * std::pow(2.0, oct);
-    const Octave o = Downsample(cloud, f, voxel);
+    const double spacing = config.min_scale_m * std::pow(2.0, oct);
+    const Octave o = Subsample(cloud, f, input_tree, spacing);
     const int m = static_cast<int>(o.points.size());
     if (m < 10) break;
     const KdTree tree(o.points);
     std::vector<double> sigma(num_scales);
-    for (int s = 0; s < num_scales; ++s) sigma[s] = voxel * std::pow(2.0, (s - 1.0) / config.scales_per_octave);
+    for (int s = 0; s < num_scales; ++s) sigma[s] = spacing * std::pow(2.0, (s - 1.0) / config.scales_per_octave);
 
     // Gaussian smoothing at every scale from one search of radius 3 sigma_max per point.
     std::vector<std::vector<double>> smooth(num_scales, std::vector<double>(m, 0.0));
@@ -104,18 +120,8 @@ std::vector<int> Sift3D(const PointCloud& cloud, const Sift3DConfig& config) {
 #pragma omp for schedule(dynamic, 128)
       for (int i = 0; i < m; ++i) {
         tree.RadiusSearch(o.points[i], 3.0 * sigma.back(), idx, sq);
-        for (int s = 0; s < num_scales; ++s) {
-          const double r2 = 9.0 * sigma[s] * sigma[s];
-          const double inv = -0.5 / (sigma[s] * sigma[s]);
-          double num = 0.0, den = 0.0;
-          for (size_t j = 0; j < idx.size(); ++j) {
-            if (sq[j] > r2) continue;
-            const double w = std::exp(sq[j] * inv);
-            num += w * o.signal[idx[j]];
-            den += w;
-          }
-          smooth[s][i] = num / den;  // den >= 1: the point itself is in its neighbourhood
-        }
+        // The point itself is always a neighbour, so every smoothing is defined.
+        for (int s = 0; s < num_scales; ++s) smooth[s][i] = Smooth(idx, sq, o.signal, sigma[s]);
       }
     }
     std::vector<std::vector<double>> dog(num_scales - 1, std::vector<double>(m));
@@ -130,7 +136,7 @@ std::vector<int> Sift3D(const PointCloud& cloud, const Sift3DConfig& config) {
       std::vector<double> sq;
 #pragma omp for schedule(dynamic, 128)
       for (int i = 0; i < m; ++i) {
-        tree.RadiusSearch(o.points[i], 2.0 * voxel, idx, sq);
+        tree.RadiusSearch(o.points[i], 2.0 * spacing, idx, sq);
         if (idx.size() < 4) continue;
         for (int s = 1; s + 1 < static_cast<int>(dog.size()) && !is_key[i]; ++s) {
           const double v = dog[s][i];
@@ -144,12 +150,38 @@ std::vector<int> Sift3D(const PointCloud& cloud, const Sift3DConfig& config) {
               is_min = is_min && v < u;
             }
           }
-          if (is_max || is_min) is_key[i] = 1;
+          if (is_max || is_min) is_key[i] = static_cast<char>(s + 1);  // remember the layer
         }
       }
     }
+    // Localisation below the sample spacing: among the input points within one spacing of the extremum sample,
+    // keep the one where the DoG (evaluated from the octave's samples) is most extreme.
+    std::vector<int> located(m, -1);
+#pragma omp parallel num_threads(threads)
+    {
+      std::vector<int> cand, idx;
+      std::vector<double> sq, csq;
+#pragma omp for schedule(dynamic, 8)
+      for (int i = 0; i < m; ++i) {
+        if (!is_key[i]) continue;
+        const int s = is_key[i] - 1;
+        const double sign = dog[s][i] >= 0.0 ? 1.0 : -1.0;
+        input_tree.RadiusSearch(o.points[i], spacing, cand, csq);
+        double best = -std::numeric_limits<double>::infinity();
+        for (int c : cand) {
+          if (!std::isfinite(f[c])) continue;
+          tree.RadiusSearch(cloud.points[c], 3.0 * sigma[s + 1], idx, sq);
+          const double v = sign * (Smooth(idx, sq, o.signal, sigma[s + 1]) - Smooth(idx, sq, o.signal, sigma[s]));
+          if (v > best) {  // candidates ascend by index: ties keep the lowest
+            best = v;
+            located[i] = c;
+          }
+        }
+        if (located[i] < 0) located[i] = o.index[i];
+      }
+    }
     for (int i = 0; i < m; ++i)
-      if (is_key[i]) out.push_back(input_tree.Nearest(o.points[i]));
+      if (located[i] >= 0) out.push_back(located[i]);
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());

@@ -54,13 +54,14 @@ enum class Sift3DSignal {
   kLuminance,  ///< mean of the RGB colours (requires cloud colors)
 };
 
-/// SIFT 3D (Lowe's DoG on a per-point scalar, as PCL's SIFTKeypoint): per octave o the cloud is voxel-downsampled
-/// at min_scale_m * 2^o; the scalar is Gaussian-smoothed at sigma_s = min_scale_m * 2^(o + s / scales_per_octave)
-/// for s = -1 .. scales_per_octave + 1 (Gaussian weights over neighbours within 3 sigma_s); a point is a keypoint
-/// where a difference of adjacent smoothings is a strict extremum over its neighbours within 2 voxel sizes and
-/// over the adjacent scales, with |DoG| >= min_contrast. A keypoint maps back to the nearest input point.
+/// SIFT 3D (Lowe's DoG on a per-point scalar, after PCL's SIFTKeypoint): per octave o the cloud is subsampled to
+/// spacing h_o = min_scale_m * 2^o (greedily in index order, so a rigid motion of the cloud gives the same samples);
+/// the scalar is Gaussian-smoothed at sigma_s = h_o * 2^(s / scales_per_octave) for s = -1 .. scales_per_octave + 1
+/// (weights over the samples within 3 sigma_s); a sample is a keypoint where a difference of adjacent smoothings is
+/// a strict extremum over the samples within 2 h_o in this and the adjacent scales, with |DoG| >= min_contrast.
+/// The keypoint is the input point within h_o of that sample where the DoG is most extreme.
 struct Sift3DConfig {
-  double min_scale_m = 0.005;  ///< finest scale [m]
+  double min_scale_m = 0.005;  ///< finest sample spacing and scale [m]; ~3x the cloud resolution
   int num_octaves = 3;
   int scales_per_octave = 4;
   double min_contrast = 1e-3;  ///< minimum |DoG| in signal units
