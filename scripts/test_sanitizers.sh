@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXFUSE_SANITIZE=address,undefined \
-  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF
+  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration;dem"
 cmake --build build-sanitize -j"$(nproc)"
 # OpenMP's runtime keeps thread pools alive at exit; leak reports from it are not ours.
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
