@@ -1,0 +1,113 @@
+// The voxfuse executable end to end: exit codes, error messages, --json output of demo, simulate and info.
+#include <test_data.hpp>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <string>
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult RunCli(const std::string& arguments) {
+  const std::string command = std::string(VOXFUSE_CLI) + " " + arguments + " 2>&1";
+  RunResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) result.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+/// The number after "key": in a one-line JSON object.
+double JsonField(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) {
+    ADD_FAILURE() << "no numeric field " << key << " in " << json;
+    return -1;
+  }
+  return std::stod(m[1]);
+}
+
+TEST(Cli, HelpForEverySubcommand) {
+  const RunResult top = RunCli("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  for (const char* command : {"demo", "simulate", "info", "fuse", "track", "register", "eval-traj", "detect", "dem"}) {
+    if (top.output.find(std::string("  ") + command + " ") == std::string::npos) continue;  // module not built
+    const RunResult help = RunCli(std::string(command) + " --help");
+    EXPECT_EQ(help.exit_code, 0) << command;
+    EXPECT_NE(help.output.find("usage: voxfuse " + std::string(command)), std::string::npos) << help.output;
+  }
+}
+
+TEST(Cli, BadArgumentsExitNonZeroWithAReason) {
+  RunResult r = RunCli("no-such-command");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("unknown command 'no-such-command'"), std::string::npos);
+  r = RunCli("demo --voxel -1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--voxel must be positive"), std::string::npos) << r.output;
+  r = RunCli("demo --rows two");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("expects an integer"), std::string::npos) << r.output;
+  r = RunCli("demo --no-such-option 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("unknown option --no-such-option"), std::string::npos) << r.output;
+  r = RunCli("simulate castle --out /tmp/voxfuse_never");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("unknown scene 'castle'"), std::string::npos) << r.output;
+}
+
+TEST(Cli, InfoNamesMissingAndForeignFiles) {
+  const auto dir = voxfuse::test::ScratchDir("cli_info");
+  RunResult r = RunCli("info " + (dir / "missing.vdb").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("missing.vdb"), std::string::npos) << r.output;
+  std::ofstream(dir / "notes.vdb") << "this is a text file, not a map\n";
+  r = RunCli("info " + (dir / "notes.vdb").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("notes.vdb"), std::string::npos) << r.output;
+}
+
+// The demo's acceptance bar: the fused mesh lies within half a voxel of the true surface on average.
+TEST(Cli, DemoMeetsItsSurfaceErrorBarAndWritesItsFiles) {
+  const auto dir = voxfuse::test::ScratchDir("cli_demo");
+  const RunResult r = RunCli("demo --json --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const double voxel = JsonField(r.output, "voxel_size_m");
+  EXPECT_LE(JsonField(r.output, "mean_surface_error_m"), 0.5 * voxel);
+  EXPECT_LE(JsonField(r.output, "p95_surface_error_m"), 1.0 * voxel);
+  EXPECT_GE(JsonField(r.output, "frames"), 9);
+  EXPECT_GT(JsonField(r.output, "active_voxels"), 10000);
+  for (const char* file : {"map.vdb", "mesh.ply", "preview.png"}) EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
+
+  const RunResult info = RunCli("info --json " + (dir / "map.vdb").string());
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_DOUBLE_EQ(JsonField(info.output, "voxel_size_m"), voxel);
+  EXPECT_EQ(JsonField(info.output, "active_voxels"), JsonField(r.output, "active_voxels"));
+}
+
+TEST(Cli, SimulateWritesAReadableLogWithGroundTruth) {
+  const auto dir = voxfuse::test::ScratchDir("cli_simulate");
+  const RunResult r = RunCli("simulate engine --seed 4 --frames 9 --json --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(JsonField(r.output, "frames"), 9);
+  EXPECT_TRUE(std::filesystem::exists(dir / "camera-intrinsics.txt"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "frame-000008.depth.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "frame-000008.pose.txt"));
+  std::ifstream parts(dir / "parts.json");
+  const std::string json((std::istreambuf_iterator<char>(parts)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"oil_filter_triplet\""), std::string::npos);
+  EXPECT_NE(json.find("\"T_world_part\": [["), std::string::npos);
+}
+
+}  // namespace
