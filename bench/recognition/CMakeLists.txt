@@ -1,4 +1,16 @@
 # Recognition benchmarks and evaluation programs.
+if(TARGET voxfuse_fusion)
+  # Not a Google Benchmark: prints the detection accuracy table (per detector: successes, errors, time).
+  voxfuse_add_executable(eval_detect_sim SOURCES eval_detect_sim.cpp
+    DEPS voxfuse::recognition voxfuse::fusion voxfuse::sim)
+endif()
+
+find_package(PCL 1.13 QUIET COMPONENTS common io kdtree search features filters recognition)
+if(PCL_FOUND)
+  voxfuse_add_executable(bench_detect SOURCES bench_detect.cpp
+    DEPS voxfuse::recognition voxfuse::io voxfuse_bench_support benchmark::benchmark ${PCL_LIBRARIES})
+  target_include_directories(bench_detect SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+endif()
 
 # bench_shot (recognition A): voxfuse ComputeShot vs PCL SHOTEstimationOMP, same input and threads; keypoint timings.
 find_package(PCL 1.13 QUIET COMPONENTS common kdtree search features)

@@ -2,6 +2,7 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <Eigen/Core>
 #include <omp.h>
 
 #include <algorithm>
@@ -18,6 +19,8 @@ bool IsValid(const float* row, size_t dim) {
     if (!std::isfinite(row[d])) return false;
   return true;
 }
+
+using Neighbour = DescriptorKdTree::Neighbour;
 
 struct Node {
   // Inner node: split dimension and value, children indices. Leaf: [begin, end) into the reordered rows.
@@ -159,18 +162,57 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
                                              const MatchConfig& config) {
   if (model.count == 0 || scene.count == 0) return {};
   Require(model.dim == scene.dim, "MatchDescriptors: model and scene descriptors differ in dimension");
-  const DescriptorKdTree tree(model);
+  Require(model.data != nullptr && scene.data != nullptr, "MatchDescriptors: null descriptor data");
   const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const size_t dim = model.dim;
+  // In 352 dimensions a k-d tree prunes little, so the search is exhaustive and blocked: |a - b|^2 =
+  // |a|^2 + |b|^2 - 2 a.b with the dot products from one matrix product per block of scene rows; candidates
+  // within a rounding margin of the block minimum are then re-scored exactly, so the result equals a plain
+  // brute-force search (ties to the lower model index) and does not depend on the thread count.
+  std::vector<size_t> valid_model;
+  for (size_t i = 0; i < model.count; ++i)
+    if (IsValid(model.Row(i), dim)) valid_model.push_back(i);
+  if (valid_model.empty()) return {};
+  using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMatrix M(valid_model.size(), dim);
+  for (size_t r = 0; r < valid_model.size(); ++r)
+    M.row(r) = Eigen::Map<const Eigen::VectorXf>(model.Row(valid_model[r]), dim).transpose();
+  const Eigen::VectorXf model_norm2 = M.rowwise().squaredNorm();
+  const float margin = 1e-4f;
+
   std::vector<Correspondence> per_scene(scene.count);
   std::vector<char> keep(scene.count, 0);
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 16)
-  for (long long s = 0; s < static_cast<long long>(scene.count); ++s) {
-    const float* q = scene.Row(static_cast<size_t>(s));
-    if (!IsValid(q, scene.dim)) continue;
-    const auto nn = tree.Nearest(q);
-    if (nn.squared_distance < config.max_squared_distance) {
-      per_scene[s] = {nn.index, static_cast<size_t>(s), nn.squared_distance};
-      keep[s] = 1;
+  const long long block = 64;
+  const long long blocks = (static_cast<long long>(scene.count) + block - 1) / block;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (long long b = 0; b < blocks; ++b) {
+    const size_t begin = static_cast<size_t>(b * block);
+    const size_t end = std::min(scene.count, begin + static_cast<size_t>(block));
+    RowMatrix Q(end - begin, dim);
+    for (size_t r = begin; r < end; ++r) Q.row(r - begin) = Eigen::Map<const Eigen::VectorXf>(scene.Row(r), dim).transpose();
+    const Eigen::MatrixXf dots = M * Q.transpose();  // model x queries (single-threaded inside this loop)
+    for (size_t r = begin; r < end; ++r) {
+      const float* q = scene.Row(r);
+      if (!IsValid(q, dim)) continue;
+      const float q2 = Q.row(r - begin).squaredNorm();
+      const auto col = dots.col(static_cast<Eigen::Index>(r - begin));
+      float approx_min = std::numeric_limits<float>::infinity();
+      for (Eigen::Index m = 0; m < col.size(); ++m) approx_min = std::min(approx_min, model_norm2[m] + q2 - 2.0f * col[m]);
+      Neighbour best_nn{std::numeric_limits<size_t>::max(), std::numeric_limits<float>::infinity()};
+      for (Eigen::Index m = 0; m < col.size(); ++m) {
+        if (model_norm2[m] + q2 - 2.0f * col[m] > approx_min + margin) continue;
+        const float* row = model.Row(valid_model[m]);
+        float d2 = 0.0f;
+        for (size_t k = 0; k < dim; ++k) {
+          const float diff = row[k] - q[k];
+          d2 += diff * diff;
+        }
+        if (d2 < best_nn.squared_distance) best_nn = {valid_model[m], d2};  // ascending m: ties keep lower index
+      }
+      if (best_nn.squared_distance < config.max_squared_distance) {
+        per_scene[r] = {best_nn.index, r, best_nn.squared_distance};
+        keep[r] = 1;
+      }
     }
   }
   std::vector<Correspondence> out;

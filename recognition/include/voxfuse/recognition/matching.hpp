@@ -58,7 +58,9 @@ struct MatchConfig {
   int num_threads = 0;  ///< 0 = OpenMP default; 1 = serial reference path
 };
 
-/// For every valid scene descriptor, its nearest model descriptor; kept when closer than the threshold.
+/// For every valid scene descriptor, its nearest model descriptor (exact: blocked exhaustive search with the
+/// dot products from a matrix product and an exact re-score of the near-minimal candidates; the same answer
+/// as DescriptorKdTree, which prunes poorly in 352 dimensions); kept when closer than the threshold.
 /// Result ordered by scene index, deterministic for any thread count.
 /// @throw voxfuse::Error when the two views have different dimensions.
 std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const DescriptorView& scene,

@@ -1,0 +1,60 @@
+// Accuracy table of the filter-triplet detection in fused simulator engines: for each keypoint detector and
+// seed, the translation / rotation error of the best instance against the ground truth, and the run time.
+//   eval_detect_sim [num_seeds=10] [voxel_m=0.005] [detectors=uniform,iss,harris,sift] [threads=0]
+#include "../../test/recognition/engine_fixture.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+namespace vr = voxfuse::recognition;
+using namespace voxfuse;
+
+int main(int argc, char** argv) {
+  const int num_seeds = argc > 1 ? std::atoi(argv[1]) : 10;
+  const double voxel = argc > 2 ? std::atof(argv[2]) : 0.005;
+  std::vector<vr::KeypointMethod> methods;
+  std::stringstream names(argc > 3 ? argv[3] : "uniform,iss,harris,sift");
+  for (std::string name; std::getline(names, name, ',');) methods.push_back(vr::ParseKeypointMethod(name));
+  const int threads = argc > 4 ? std::atoi(argv[4]) : 0;
+
+  const PointCloud model = test::TripletModel(voxel);
+  std::vector<test::EngineCase> engines;
+  for (int s = 1; s <= num_seeds; ++s) engines.push_back(test::FuseEngine(static_cast<std::uint32_t>(s), voxel, 3, 3, threads));
+  std::printf("model points %zu, voxel %.4f m, %d engines (3x3 viewpoints)\n", model.size(), voxel, num_seeds);
+  std::printf("| detector | successes (<= 1 cm, <= 2 deg) | mean t err [mm] | max t err [mm] | mean r err [deg] | max r err [deg] | mean time [s] |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (auto method : methods) {
+    auto config = test::EngineDetectConfig(method, voxel);
+    config.num_threads = threads;
+    int ok = 0;
+    double sum_t = 0, max_t = 0, sum_r = 0, max_r = 0, sum_time = 0;
+    for (int s = 0; s < num_seeds; ++s) {
+      const auto t0 = std::chrono::steady_clock::now();
+      vr::DetectStats st;
+      const auto inst = vr::DetectPart(vr::DetectionScene::FromVolume(*engines[s].volume), model, config, &st);
+      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      sum_time += sec;
+      test::PoseError e{1e9, 180.0};
+      if (!inst.empty()) e = test::ErrorOf(inst.front().T_scene_model, engines[s].T_world_part);
+      const bool good = !inst.empty() && e.translation_m <= 0.01 && e.rotation_deg <= 2.0;
+      ok += good;
+      sum_t += std::min(e.translation_m, 1.0);
+      max_t = std::max(max_t, std::min(e.translation_m, 1.0));
+      sum_r += e.rotation_deg;
+      max_r = std::max(max_r, e.rotation_deg);
+      std::fprintf(stderr,
+                   "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f verified %d | scene pts %zu kp %zu/%zu corr %zu "
+                   "groups %zu hyps %zu inst %zu | %.2f s\n",
+                   vr::ToString(method).c_str(), s + 1, good ? "OK  " : "FAIL", e.translation_m * 1e3, e.rotation_deg,
+                   inst.empty() ? -1.0 : inst.front().score, inst.empty() ? 0.0 : inst.front().surface_fraction,
+                   inst.empty() ? 0 : int(inst.front().verified), st.scene_points, st.scene_keypoints,
+                   st.model_keypoints, st.correspondences, st.groups, st.hypotheses, inst.size(), sec);
+    }
+    std::printf("| %s | %d/%d | %.2f | %.2f | %.2f | %.2f | %.2f |\n", vr::ToString(method).c_str(), ok, num_seeds,
+                1e3 * sum_t / num_seeds, 1e3 * max_t, sum_r / num_seeds, max_r, sum_time / num_seeds);
+  }
+  return 0;
+}

@@ -1,0 +1,110 @@
+// Find a known part in a scene: keypoints + SHOT on model and scene, descriptor matching, geometric-
+// consistency grouping, RANSAC pose per group, refinement (point-to-SDF on a volume, point-to-plane ICP on a
+// cloud), verification by the distance of the transformed model to the scene surface.
+#pragma once
+
+#include <voxfuse/core/normals.hpp>
+#include <voxfuse/core/volume.hpp>
+#include <voxfuse/recognition/grouping.hpp>
+#include <voxfuse/recognition/keypoints.hpp>
+#include <voxfuse/recognition/matching.hpp>
+#include <voxfuse/recognition/pose_estimation.hpp>
+#include <voxfuse/recognition/roi.hpp>
+#include <voxfuse/recognition/shot.hpp>
+#include <voxfuse/registration/icp.hpp>
+#include <voxfuse/registration/register_to_sdf.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace voxfuse::recognition {
+
+/// What to search. Two shapes:
+///  - a reconstructed map: `volume` set. The surface points come from ExtractSurfacePoints(*volume) (normal =
+///    SDF gradient) unless `cloud` already holds them; refinement is RegisterToSdf on the volume and the score
+///    is the mean |SDF| at the transformed model points.
+///  - a plain cloud: `volume` null, `cloud` holds the points (NaNs allowed; normals estimated by PCA and
+///    oriented to cloud.T_cloud_sensor, else the origin, when missing); refinement is point-to-plane ICP and
+///    the score is the mean nearest-neighbour distance.
+/// The volume is not owned and must outlive the call.
+struct DetectionScene {
+  const Volume* volume = nullptr;
+  PointCloud cloud;
+
+  static DetectionScene FromVolume(const Volume& volume) { return {&volume, {}}; }
+  static DetectionScene FromCloud(PointCloud cloud) { return {nullptr, std::move(cloud)}; }
+};
+
+struct VerificationConfig {
+  /// A transformed model point is "on the surface" within this distance [m] (|SDF| or nearest scene point).
+  double near_surface_m = 0.005;
+  /// Cloud scenes: nearest-neighbour distances enter the score only up to this distance [m] (the analogue of
+  /// the volume's truncation: model points with no scene point this close are unobserved, not misplaced).
+  double cloud_max_distance_m = 0.02;
+  double max_score_m = 0.004;           ///< verified: score (mean |SDF| / mean NN distance) at most this [m]
+  double min_surface_fraction = 0.25;   ///< verified: at least this fraction of model points on the surface
+  float min_weight = 1.0f;              ///< volume: SDF samples need this observation weight
+  int num_threads = 0;                  ///< 0 = OpenMP default (DetectPart passes its own)
+};
+
+struct DetectConfig {
+  /// Keypoint detector and settings for the scene and the model (CLI --keypoints sets both methods).
+  KeypointConfig scene_keypoints;
+  KeypointConfig model_keypoints;
+  /// Normals for clouds that have none (plain-cloud scenes and models). Ignored for volume scenes.
+  NormalEstimationConfig normals{0.01, 0, 0};
+  ShotConfig shot;            ///< SHOT support radius on both sides [m]
+  MatchConfig match;          ///< squared descriptor distance threshold
+  GroupingConfig grouping;    ///< consensus epsilon [m] and minimum group size
+  RansacConfig ransac;        ///< per-group RANSAC (inlier threshold [m], iterations, seed)
+  /// Refine at most this many hypotheses (largest RANSAC inlier sets first); 0 = all.
+  size_t max_hypotheses = 32;
+  bool refine = true;                   ///< false: report the RANSAC poses as they are (still scored)
+  SdfRegistrationConfig sdf_refinement; ///< volume scenes
+  IcpConfig icp_refinement{0.01, 0.005, 30};  ///< cloud scenes (start / final correspondence distance [m])
+  VerificationConfig verification;
+  std::optional<Roi> roi;               ///< keep only scene points inside this region
+  /// Instances whose refined poses differ by less than both of these are one instance (the better is kept).
+  double merge_translation_m = 0.02;
+  double merge_rotation_deg = 10.0;
+  int num_threads = 0;  ///< 0 = OpenMP default, passed to every stage; results do not depend on it
+};
+
+struct Instance {
+  Pose T_scene_model = Pose::Identity();  ///< maps model points into the scene frame
+  double score = 0.0;             ///< mean |SDF| (volume) or mean truncated NN distance (cloud) [m]
+  double surface_fraction = 0.0;  ///< model points within near_surface_m of the scene surface
+  size_t inliers = 0;             ///< RANSAC inliers of the group
+  size_t group_size = 0;          ///< correspondences in the geometric-consistency group
+  bool verified = false;          ///< passes both verification thresholds
+};
+
+/// Statistics of one run (sizes of the intermediate sets), for logs and tuning.
+struct DetectStats {
+  size_t scene_points = 0, model_points = 0;
+  size_t scene_keypoints = 0, model_keypoints = 0;
+  size_t correspondences = 0, groups = 0, hypotheses = 0;
+};
+
+/// Settings scaled to a scene resolution (voxel size of a map, or point spacing of a cloud) [m]: keypoints every
+/// 3 resolutions on the scene and 2 on the model (uniform; the other detectors' radii scaled alike), SHOT
+/// support 12, consensus epsilon and RANSAC inlier threshold 2, near-surface distance and maximum score 1
+/// resolution. Tuned on the simulator engine at 5 mm voxels (bench/recognition/eval_detect_sim).
+DetectConfig DetectConfigForResolution(double resolution_m, KeypointMethod method = KeypointMethod::kUniform);
+
+/// Every instance found, verified ones first, each part ranked by score (best first); duplicates merged.
+/// Deterministic for a fixed input and config, whatever num_threads.
+/// @throw voxfuse::Error when the model is empty or a stage's config is invalid.
+std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
+                                 DetectStats* stats = nullptr);
+
+/// Scores a pose of the model in the scene as DetectPart's verification does (score and surface_fraction set,
+/// `verified` from the thresholds; inliers and group_size zero). `scene_tree` must be built on scene.cloud's
+/// points for a cloud scene (ignored for a volume scene).
+Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
+                       const Pose& T_scene_model, const VerificationConfig& config);
+
+/// Rotation angle of a^-1 b [deg] (for merging and for evaluating against ground truth).
+double RotationDistanceDeg(const Pose& a, const Pose& b);
+
+}  // namespace voxfuse::recognition

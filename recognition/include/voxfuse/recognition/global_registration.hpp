@@ -1,0 +1,45 @@
+// Global (initialisation-free) registration of two clouds: keypoints + SHOT on both, descriptor matching,
+// RANSAC over the correspondences, then point-to-plane ICP.
+#pragma once
+
+#include <voxfuse/core/normals.hpp>
+#include <voxfuse/recognition/grouping.hpp>
+#include <voxfuse/recognition/keypoints.hpp>
+#include <voxfuse/recognition/matching.hpp>
+#include <voxfuse/recognition/pose_estimation.hpp>
+#include <voxfuse/recognition/shot.hpp>
+#include <voxfuse/registration/icp.hpp>
+#include <voxfuse/registration/result.hpp>
+
+namespace voxfuse::recognition {
+
+struct GlobalRegistrationConfig {
+  /// Voxel-downsample both clouds first (one centroid per voxel) [m]; 0 = use them as they are. The
+  /// keypoints, descriptors and ICP all run on the downsampled clouds.
+  double voxel_m = 0.0;
+  NormalEstimationConfig normals{0.01, 0, 0};  ///< PCA normals when a cloud has none [m]
+  KeypointConfig keypoints;                    ///< same detector on both clouds
+  ShotConfig shot;                             ///< support radius [m]
+  MatchConfig match{0.25f, 0};
+  /// Keep only mutual nearest neighbours (the source descriptor's nearest target descriptor is the one whose
+  /// nearest source descriptor it is): removes most outliers before RANSAC.
+  bool mutual_filter = true;
+  /// RANSAC over the largest geometric-consistency groups instead of over all correspondences.
+  bool use_grouping = false;
+  GroupingConfig grouping;
+  RansacConfig ransac{20000, 0.01, 3, 0.0, 1.0, 0, 0};
+  /// ICP after RANSAC; its correspondence distance should cover the RANSAC error (a few inlier thresholds).
+  IcpConfig icp{0.05, 0.01, 50};
+  bool refine = true;   ///< false: return the RANSAC pose (score = RANSAC inlier RMSE)
+  int num_threads = 0;  ///< 0 = OpenMP default, passed to every stage; results do not depend on it
+};
+
+/// T_target_source aligning `source` onto `target` from any starting pose. The result's points_used, score
+/// and rmse are ICP's (or RANSAC's inlier count and RMSE without refinement); converged = RANSAC succeeded
+/// and ICP converged. When RANSAC finds no consistent triple the identity is returned with converged = false
+/// and points_used = 0.
+/// @throw voxfuse::Error on empty clouds or invalid configs.
+RegistrationResult GlobalRegistration(const PointCloud& source, const PointCloud& target,
+                                      const GlobalRegistrationConfig& config = {});
+
+}  // namespace voxfuse::recognition

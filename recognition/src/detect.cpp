@@ -1,0 +1,233 @@
+#include <voxfuse/recognition/detect.hpp>
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/core/mesh.hpp>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace voxfuse::recognition {
+
+namespace {
+
+// Points (with their normals/colors) whose coordinates and, when present, normals are finite.
+PointCloud FiniteOnly(const PointCloud& in) {
+  PointCloud out;
+  out.T_cloud_sensor = in.T_cloud_sensor;
+  const bool normals = in.HasNormals();
+  const bool colors = in.colors.size() == in.points.size();
+  for (size_t i = 0; i < in.points.size(); ++i) {
+    if (!in.points[i].allFinite() || (normals && !in.normals[i].allFinite())) continue;
+    out.points.push_back(in.points[i]);
+    if (normals) out.normals.push_back(in.normals[i]);
+    if (colors) out.colors.push_back(in.colors[i]);
+  }
+  return out;
+}
+
+// Cloud with unit normals everywhere: estimates them when missing and drops points where that fails.
+PointCloud WithNormals(const PointCloud& in, const NormalEstimationConfig& config) {
+  PointCloud cloud = FiniteOnly(in);
+  if (cloud.HasNormals() || cloud.empty()) return cloud;
+  EstimateNormals(cloud, config);
+  return FiniteOnly(cloud);
+}
+
+DescriptorView View(const ShotResult& shot) {
+  return {shot.descriptors.empty() ? nullptr : shot.descriptors.front().data(), shot.descriptors.size(),
+          static_cast<size_t>(kShotSize)};
+}
+
+template <typename Config>
+Config WithThreads(Config c, int threads) {
+  c.num_threads = threads;
+  return c;
+}
+
+KeypointConfig KeypointThreads(KeypointConfig c, int threads) {
+  c.iss.num_threads = c.harris.num_threads = c.sift.num_threads = threads;
+  return c;
+}
+
+bool RankBefore(const Instance& a, const Instance& b) {
+  if (a.verified != b.verified) return a.verified;
+  if (a.score != b.score) return a.score < b.score;
+  return a.group_size > b.group_size;
+}
+
+}  // namespace
+
+DetectConfig DetectConfigForResolution(double r, KeypointMethod method) {
+  Require(r > 0.0, "DetectConfigForResolution: resolution_m must be positive");
+  DetectConfig c;
+  for (auto* k : {&c.scene_keypoints, &c.model_keypoints}) {
+    k->method = method;
+    k->uniform.voxel_size_m = 3.0 * r;
+    k->iss.salient_radius_m = 6.0 * r;
+    k->iss.non_max_radius_m = 3.0 * r;
+    k->harris.radius_m = 4.0 * r;
+    k->harris.non_max_radius_m = 3.0 * r;
+    k->sift.min_scale_m = 2.0 * r;
+    k->sift.signal_radius_m = 3.0 * r;
+  }
+  c.model_keypoints.uniform.voxel_size_m = 2.0 * r;
+  c.normals.radius_m = 2.0 * r;
+  c.shot.support_radius_m = 12.0 * r;
+  c.grouping.consensus_epsilon_m = 2.0 * r;
+  c.grouping.min_group_size = 5;
+  c.ransac.inlier_threshold_m = 2.0 * r;
+  c.ransac.max_iterations = 500;
+  c.icp_refinement.max_correspondence_distance_m = 4.0 * r;
+  c.icp_refinement.final_correspondence_distance_m = 1.0 * r;
+  c.verification.near_surface_m = r;
+  c.verification.max_score_m = r;
+  c.verification.cloud_max_distance_m = 4.0 * r;
+  return c;
+}
+
+double RotationDistanceDeg(const Pose& a, const Pose& b) {
+  const Eigen::Matrix3d R = a.linear().transpose() * b.linear();
+  const double c = std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
+                       const Pose& T_scene_model, const VerificationConfig& config) {
+  Instance inst;
+  inst.T_scene_model = T_scene_model;
+  const long long n = static_cast<long long>(model.size());
+  // Per-point values, summed serially afterwards so the result does not depend on the thread count.
+  std::vector<double> dist(model.size(), -1.0);  // -1 = unobserved / no scene point close enough
+  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  if (scene.volume) {
+#pragma omp parallel num_threads(threads)
+    {
+      SdfSampler sampler(*scene.volume);
+#pragma omp for schedule(static)
+      for (long long i = 0; i < n; ++i) {
+        const auto s = sampler.Sample(T_scene_model * model[i], config.min_weight);
+        if (s) dist[i] = std::abs(static_cast<double>(s->sdf_m));
+      }
+    }
+  } else {
+    Require(scene_tree != nullptr, "ScoreInstance: a cloud scene needs its kd-tree");
+    const double max_d2 = config.cloud_max_distance_m * config.cloud_max_distance_m;
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (long long i = 0; i < n; ++i) {
+      double d2 = 0.0;
+      if (scene_tree->Nearest(T_scene_model * model[i], &d2) >= 0 && d2 <= max_d2) dist[i] = std::sqrt(d2);
+    }
+  }
+  double sum = 0.0;
+  size_t valid = 0, near = 0;
+  for (double d : dist) {
+    if (d < 0.0) continue;
+    sum += d;
+    ++valid;
+    if (d <= config.near_surface_m) ++near;
+  }
+  inst.score = valid ? sum / static_cast<double>(valid) : std::numeric_limits<double>::infinity();
+  inst.surface_fraction = model.empty() ? 0.0 : static_cast<double>(near) / static_cast<double>(model.size());
+  inst.verified = near > 0 && inst.score <= config.max_score_m && inst.surface_fraction >= config.min_surface_fraction;
+  return inst;
+}
+
+std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
+                                 DetectStats* stats) {
+  Require(!model.empty(), "DetectPart: the model cloud is empty");
+  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const auto normals_cfg = WithThreads(config.normals, threads);
+
+  // Scene surface points with normals, cropped to the region of interest.
+  PointCloud surface;
+  if (scene.volume && scene.cloud.empty()) {
+    SurfacePointsConfig sp;
+    sp.min_weight = config.verification.min_weight;
+    sp.num_threads = threads;
+    surface = ExtractSurfacePoints(*scene.volume, sp);
+  } else {
+    surface = scene.cloud;
+  }
+  if (config.roi) surface = CropToRoi(surface, *config.roi).cloud;
+  surface = WithNormals(surface, normals_cfg);
+  const PointCloud model_cloud = WithNormals(model, normals_cfg);
+  Require(!model_cloud.empty(), "DetectPart: the model has no finite points with normals");
+  DetectStats st;
+  st.scene_points = surface.size();
+  st.model_points = model_cloud.size();
+  if (stats) *stats = st;
+  if (surface.size() < 3) return {};
+
+  const KdTree scene_tree(surface.points);
+  const KdTree model_tree(model_cloud.points);
+  const auto scene_kp = Gather(surface.points, DetectKeypoints(surface, KeypointThreads(config.scene_keypoints, threads)));
+  const auto model_kp =
+      Gather(model_cloud.points, DetectKeypoints(model_cloud, KeypointThreads(config.model_keypoints, threads)));
+  st.scene_keypoints = scene_kp.size();
+  st.model_keypoints = model_kp.size();
+  const auto shot_cfg = WithThreads(config.shot, threads);
+  const ShotResult scene_shot = ComputeShot(surface, scene_tree, scene_kp, shot_cfg);
+  const ShotResult model_shot = ComputeShot(model_cloud, model_tree, model_kp, shot_cfg);
+  const auto corr = MatchDescriptors(View(model_shot), View(scene_shot), WithThreads(config.match, threads));
+  st.correspondences = corr.size();
+  const auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, config.grouping);
+  st.groups = groups.size();
+
+  // One RANSAC hypothesis per group, each with its own seed so groups are independent of one another.
+  struct Hypothesis {
+    Pose T;
+    size_t inliers, group_size, order;
+  };
+  std::vector<Hypothesis> hyps;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    RansacConfig rc = WithThreads(config.ransac, threads);
+    rc.seed = config.ransac.seed + g;
+    const auto r = EstimatePoseRansac(model_kp, scene_kp, corr, rc, groups[g].members);
+    if (r.success) hyps.push_back({r.T_scene_model, r.inliers.size(), groups[g].members.size(), g});
+  }
+  std::stable_sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) {
+    return a.inliers != b.inliers ? a.inliers > b.inliers : a.group_size > b.group_size;
+  });
+  if (config.max_hypotheses > 0 && hyps.size() > config.max_hypotheses) hyps.resize(config.max_hypotheses);
+  st.hypotheses = hyps.size();
+  if (stats) *stats = st;
+
+  DetectionScene scored{scene.volume, {}};
+  std::vector<Instance> instances;
+  for (const auto& h : hyps) {
+    Pose T = h.T;
+    if (config.refine) {
+      if (scene.volume) {
+        const auto r = RegisterToSdf(*scene.volume, model_cloud.points, T,
+                                     WithThreads(config.sdf_refinement, threads));
+        if (r.points_used > 0) T = r.T_target_source;
+      } else {
+        const auto r = IcpPointToPlane(model_cloud, surface, T, WithThreads(config.icp_refinement, threads));
+        if (r.points_used > 0) T = r.T_target_source;
+      }
+    }
+    Instance inst = ScoreInstance(scored, scene.volume ? nullptr : &scene_tree, model_cloud.points, T,
+                                  WithThreads(config.verification, threads));
+    if (inst.surface_fraction <= 0.0) continue;  // no model point near any surface: not an instance
+    inst.inliers = h.inliers;
+    inst.group_size = h.group_size;
+    instances.push_back(inst);
+  }
+  std::stable_sort(instances.begin(), instances.end(), RankBefore);
+  std::vector<Instance> merged;
+  for (const auto& inst : instances) {
+    bool duplicate = false;
+    for (const auto& kept : merged)
+      if ((kept.T_scene_model.translation() - inst.T_scene_model.translation()).norm() < config.merge_translation_m &&
+          RotationDistanceDeg(kept.T_scene_model, inst.T_scene_model) < config.merge_rotation_deg)
+        duplicate = true;
+    if (!duplicate) merged.push_back(inst);
+  }
+  return merged;
+}
+
+}  // namespace voxfuse::recognition

@@ -1,0 +1,99 @@
+// Shared by the detection tests and the accuracy table: a seeded engine scene fused into a TSDF volume from
+// the simulator's viewpoint grid, plus the oil-filter triplet model and the pose error against the truth.
+#pragma once
+
+#include <voxfuse/core/mesh.hpp>
+#include <voxfuse/core/volume.hpp>
+#include <voxfuse/fusion/integrate_depth.hpp>
+#include <voxfuse/recognition/detect.hpp>
+#include <voxfuse/recognition/part_model.hpp>
+#include <voxfuse/sim/scene.hpp>
+#include <voxfuse/sim/sensors.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+
+namespace voxfuse::test {
+
+struct EngineCase {
+  Pose T_world_part;                ///< ground truth of the filter triplet
+  std::unique_ptr<Volume> volume;   ///< fused map of the engine underside
+};
+
+/// Fuses the engine of `seed` from a rows x cols grid (Kinect-like noise, seeded) at `voxel_m`.
+inline EngineCase FuseEngine(std::uint32_t seed, double voxel_m, int rows = 3, int cols = 3, int threads = 0) {
+  const sim::Scene scene = sim::MakeEngineScene(seed);
+  EngineCase c;
+  c.T_world_part = scene.parts.at(0).T_world_part;
+  VolumeConfig vc;
+  vc.voxel_size_m = voxel_m;
+  vc.truncation_m = 4.0 * voxel_m;
+  c.volume = std::make_unique<Volume>(vc);
+  sim::DepthCameraConfig dc;
+  dc.seed = seed;
+  dc.num_threads = threads;
+  DepthIntegrationConfig ic;
+  ic.num_threads = threads;
+  const auto views = sim::EngineViewpoints(rows, cols);
+  for (size_t i = 0; i < views.size(); ++i) {
+    const DepthImage depth = sim::RenderDepth(scene, dc, views[i], static_cast<std::uint32_t>(i));
+    IntegrateDepth(*c.volume, depth, dc.camera, views[i], ic);
+  }
+  return c;
+}
+
+/// The triplet model: an exact virtual scan of sim::MakeOilFilterTriplet from 14 directions, thinned to
+/// one point per `voxel_m` cell.
+inline PointCloud TripletModel(double voxel_m) {
+  recognition::VirtualScanConfig vs;
+  vs.camera.noise_sigma_at_1m_m = 0.0;
+  vs.voxel_m = voxel_m;
+  return recognition::VirtualScan(sim::MakeOilFilterTriplet(), vs);
+}
+
+/// The triplet model built the way the scene is: the part alone, rendered (Kinect-like noise) from
+/// `views` directions below and around it, fused at `voxel_m` and turned into surface points. Same density
+/// and SDF-gradient normals as the scene's surface points, so the SHOT descriptors agree far better than
+/// with an exact scan.
+inline PointCloud TripletModelFused(double voxel_m, int threads = 0) {
+  const sim::Scene part = sim::MakeOilFilterTriplet();
+  std::vector<Eigen::Vector3d> dirs;
+  for (int a = 0; a < 8; ++a) {
+    const double az = a * M_PI / 4.0;
+    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);   // 45 deg below
+    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);   // nearly level
+  }
+  dirs.emplace_back(0.0, 0.0, -1.0);
+  VolumeConfig vc;
+  vc.voxel_size_m = voxel_m;
+  vc.truncation_m = 4.0 * voxel_m;
+  Volume volume(vc);
+  sim::DepthCameraConfig dc;
+  dc.num_threads = threads;
+  DepthIntegrationConfig ic;
+  ic.num_threads = threads;
+  const auto cams = recognition::ViewpointsAround(part.Bounds(), 0.6, dirs);
+  for (size_t i = 0; i < cams.size(); ++i)
+    IntegrateDepth(volume, sim::RenderDepth(part, dc, cams[i], static_cast<std::uint32_t>(i)), dc.camera, cams[i], ic);
+  SurfacePointsConfig sp;
+  sp.min_weight = 1.0f;
+  sp.num_threads = threads;
+  return ExtractSurfacePoints(volume, sp);
+}
+
+/// Detection settings for the engine with the given keypoint detector.
+inline recognition::DetectConfig EngineDetectConfig(recognition::KeypointMethod method, double voxel_m) {
+  return recognition::DetectConfigForResolution(voxel_m, method);
+}
+
+struct PoseError {
+  double translation_m;
+  double rotation_deg;
+};
+
+inline PoseError ErrorOf(const Pose& estimate, const Pose& truth) {
+  return {(estimate.translation() - truth.translation()).norm(), recognition::RotationDistanceDeg(estimate, truth)};
+}
+
+}  // namespace voxfuse::test
