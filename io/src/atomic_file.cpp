@@ -7,6 +7,7 @@
 #include <string>
 #include <system_error>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace voxfuse::io {
@@ -20,6 +21,13 @@ fs::path TemporaryPathFor(const fs::path& path) {
   const std::string name = "." + path.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" +
                            std::to_string(counter.fetch_add(1)) + path.extension().string();
   return path.parent_path() / name;
+}
+
+bool SyncFile(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  return ::close(fd) == 0 && ok;
 }
 
 void RemoveQuietly(const fs::path& path) {
@@ -48,6 +56,11 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
     throw Error(path.string() + ": write failed: " + e.what());
   }
   if (!fs::exists(temporary, ec)) throw Error(path.string() + ": write failed, no data was produced");
+  // Flush the data to disk before the rename publishes it, so a crash cannot leave a renamed but empty file.
+  if (!SyncFile(temporary)) {
+    RemoveQuietly(temporary);
+    throw Error(path.string() + ": write failed, cannot flush " + temporary.string() + " to disk");
+  }
   fs::rename(temporary, path, ec);
   if (ec) {
     RemoveQuietly(temporary);
@@ -60,7 +73,7 @@ void WriteFileAtomically(const fs::path& path, std::string_view bytes) {
     std::FILE* file = std::fopen(temporary.c_str(), "wb");
     if (!file) throw Error(path.string() + ": cannot open temporary file " + temporary.string() + " for writing");
     const size_t written = bytes.empty() ? 0 : std::fwrite(bytes.data(), 1, bytes.size(), file);
-    const bool flushed = std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+    const bool flushed = std::fflush(file) == 0;
     const bool closed = std::fclose(file) == 0;
     if (written != bytes.size() || !flushed || !closed)
       throw Error(path.string() + ": write failed after " + std::to_string(written) + " of " +

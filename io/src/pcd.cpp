@@ -110,6 +110,7 @@ PcdHeader ParseHeader(const std::string& bytes, const fs::path& file) {
     h.point_size += static_cast<size_t>(f.type.size) * f.count;
     h.values_per_point += static_cast<size_t>(f.count);
   }
+  if (h.point_size > (1u << 20)) Fail(file, "bad PCD header: absurd point size " + std::to_string(h.point_size) + " bytes");
   if (h.width < 0 || h.height < 1) Fail(file, "bad PCD header: WIDTH and HEIGHT are required and must be positive");
   constexpr long long kMaxSide = 1LL << 31, kMaxPoints = 1LL << 36;  // far beyond any real scan; avoids overflow
   if (h.width > kMaxSide || h.height > kMaxSide || h.points > kMaxPoints)

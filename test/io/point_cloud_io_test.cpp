@@ -142,8 +142,8 @@ const char* kAsciiHeader =
 
 TEST(Pcd, AsciiWithNormalsPackedRgbAndNaN) {
   const auto file = test::ScratchDir("pcd_ascii") / "a.pcd";
-  // rgb 0x00FF8001 packed as a float: 2.3510371e-38 prints as 2.3510371e-38; PCL writes it with %g.
-  const std::uint32_t packed = 0x00FF8001u;
+  // rgb 0x00408001 packed into float bits is a subnormal (~5.9e-39): PCL writes such values as text.
+  const std::uint32_t packed = 0x00408001u;
   float as_float;
   std::memcpy(&as_float, &packed, 4);
   char rgb[64];
@@ -156,7 +156,7 @@ TEST(Pcd, AsciiWithNormalsPackedRgbAndNaN) {
   EXPECT_EQ(read.info.dropped_non_finite, 2u);
   EXPECT_EQ(read.cloud.points[0], Eigen::Vector3d(1, 2, 3.25));
   EXPECT_EQ(read.cloud.normals[0], Eigen::Vector3d(0, 0, 1));
-  EXPECT_EQ((read.cloud.colors[0] * 255.0f).array().round().matrix(), Eigen::Vector3f(255, 128, 1));
+  EXPECT_EQ((read.cloud.colors[0] * 255.0f).array().round().matrix(), Eigen::Vector3f(64, 128, 1));
   EXPECT_EQ(read.cloud.T_cloud_sensor->translation(), Eigen::Vector3d(0.5, 0, 0));
 }
 
