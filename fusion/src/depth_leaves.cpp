@@ -58,8 +58,10 @@ class TileCollector {
  private:
   void Slab(int u0, int v0, int u1, int v1, double z0, double z1) {
     // Pixel u covers [u - 0.5, u + 0.5): voxels rounding into the tile have x/z in [a, b], y/z in [c, e].
-    const double a = (u0 - 0.5 - cam_.cx) / cam_.fx, b = (u1 - 0.5 - cam_.cx) / cam_.fx;
-    const double c = (v0 - 0.5 - cam_.cy) / cam_.fy, e = (v1 - 0.5 - cam_.cy) / cam_.fy;
+    // Padded by 0.01 px and 0.1 mm so float rounding in the voxel kernel cannot fall outside the slab.
+    const double a = (u0 - 0.51 - cam_.cx) / cam_.fx, b = (u1 - 0.49 - cam_.cx) / cam_.fx;
+    const double c = (v0 - 0.51 - cam_.cy) / cam_.fy, e = (v1 - 0.49 - cam_.cy) / cam_.fy;
+    z0 -= 1e-4, z1 += 1e-4;
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (double z : {z0, z1})
       for (double x : {a, b})
@@ -78,17 +80,17 @@ class TileCollector {
       planes_w[i][3] = n_c.dot(t_cw_) + planes_c[i][3];
     }
     const double inv_vs = 1.0 / band_.voxel_size_m, vs = band_.voxel_size_m;
-    const Eigen::Vector3d lo_i = (lo * inv_vs).array().ceil(), hi_i = (hi * inv_vs).array().floor();
+    const Eigen::Vector3d lo_i = (lo * inv_vs).array().floor(), hi_i = (hi * inv_vs).array().ceil();
     std::array<int, 3> l0, l1;
     for (int k = 0; k < 3; ++k) {
       l0[k] = FloorDiv8(static_cast<long long>(lo_i[k]));
       l1[k] = FloorDiv8(static_cast<long long>(hi_i[k]));
     }
-    const double span = (kLeafDim - 1) * vs;  // box of the leaf's voxel centres
+    const double pad = 1e-3 * vs, span = (kLeafDim - 1) * vs + 2 * pad;  // box of the leaf's voxel centres
     for (int i = l0[0]; i <= l1[0]; ++i)
       for (int j = l0[1]; j <= l1[1]; ++j)
         for (int k = l0[2]; k <= l1[2]; ++k) {
-          const Eigen::Vector3d box_lo(i * leaf_m_, j * leaf_m_, k * leaf_m_);
+          const Eigen::Vector3d box_lo = Eigen::Vector3d(i, j, k) * leaf_m_ - Eigen::Vector3d::Constant(pad);
           bool outside = false;
           for (const auto& pl : planes_w) {
             // Largest value of the plane function over the box.

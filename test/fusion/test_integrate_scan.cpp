@@ -1,0 +1,154 @@
+// IntegrateScan against ground truth: a lidar in the room and under the engine (accuracy of the mesh,
+// coverage of the true hit points), exact values along single rays, determinism and bad input.
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/core/mesh.hpp>
+#include <voxfuse/fusion/integrate.hpp>
+#include <voxfuse/sim/sensors.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "fusion_truth.hpp"
+
+namespace voxfuse {
+namespace {
+
+struct LidarCase {
+  const char* name;
+  bool engine;
+  double noise_m;
+};
+
+// Room: sensor upright at four interior viewpoints. Engine: sensor rolled 90 degrees under the engine so its
+// spinning fan sweeps the x-z plane and half of each revolution looks up at the underside, at five y offsets.
+std::vector<Pose> LidarPoses(bool engine) {
+  std::vector<Pose> poses;
+  if (!engine) {
+    const auto views = sim::RoomViewpoints(8);
+    for (size_t i = 0; i < views.size(); i += 2) {
+      Pose T = Pose::Identity();
+      T.translation() = views[i].translation();
+      poses.push_back(T);
+    }
+    return poses;
+  }
+  const Eigen::Vector3d centre = sim::EngineViewpoints(1, 1)[0].translation();
+  for (int i = -2; i <= 2; ++i) {
+    Pose T = Pose::Identity();
+    T.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    T.translation() = centre + Eigen::Vector3d(0.05 * i, 0.12 * i, 0.0);
+    poses.push_back(T);
+  }
+  return poses;
+}
+
+class ScanSceneTest : public ::testing::TestWithParam<LidarCase> {};
+
+TEST_P(ScanSceneTest, MeshAccurateAndHitsCovered) {
+  const LidarCase c = GetParam();
+  const sim::Scene scene = c.engine ? sim::MakeEngineScene(7) : sim::MakeRoomScene(7);
+  const double voxel = c.engine ? 0.01 : 0.04;
+  sim::LidarConfig lidar;
+  lidar.noise_sigma_m = c.noise_m;
+  lidar.min_range_m = 0.1;
+  lidar.max_range_m = c.engine ? 2.0 : 10.0;
+  ScanIntegrationConfig config;
+  config.min_range_m = 0.1;
+  Volume volume({voxel, 3 * voxel});
+  std::vector<Eigen::Vector3d> truth;
+  const auto poses = LidarPoses(c.engine);
+  for (size_t s = 0; s < poses.size(); ++s) {
+    const PointCloud scan = sim::ScanLidar(scene, lidar, poses[s], static_cast<std::uint32_t>(s));
+    const IntegrationStats stats = IntegrateScan(volume, scan, poses[s], config);
+    EXPECT_EQ(stats.points, scan.size());
+    sim::LidarConfig exact = lidar;
+    exact.noise_sigma_m = 0.0;
+    const PointCloud hits = sim::ScanLidar(scene, exact, poses[s]);
+    for (size_t i = 0; i < hits.size(); i += 37) truth.push_back(poses[s] * hits.points[i]);
+  }
+  const TriangleMesh mesh = ExtractMesh(volume);
+  ASSERT_GT(mesh.vertices.size(), 1000u);
+  const double mean_err = test::MeanVertexErrorVox(mesh, scene, voxel);
+  const double covered = test::CoveredFraction(volume, truth);
+  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu hits\n", c.name, mesh.vertices.size(),
+              mean_err, covered, truth.size());
+  EXPECT_LE(mean_err, 0.3);  // issue's bar: mesh within 0.3 voxel of the true surface on average
+  EXPECT_GE(covered, 0.95);  // issue's bar: 95% of the observed true surface within one voxel of the mesh
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, ScanSceneTest,
+                         ::testing::Values(LidarCase{"room_exact", false, 0.0}, LidarCase{"room_noisy", false, 0.01},
+                                           LidarCase{"engine_exact", true, 0.0},
+                                           LidarCase{"engine_noisy", true, 0.003}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(IntegrateScan, ExactValuesAlongOneRay) {
+  Volume volume({0.05, 0.15});
+  PointCloud scan;
+  scan.points = {{2.0, 0.0, 0.0}, {NAN, 0.0, 0.0}, {0.2, 0.0, 0.0}};  // NaN skipped, 0.2 m below min range
+  const IntegrationStats stats = IntegrateScan(volume, scan, Pose::Identity());
+  EXPECT_EQ(stats.points, 1u);
+  auto acc = volume.tsdf().getConstAccessor();
+  // The ray runs along the x axis through voxel centres: sdf = 2 - x for x in [1.85, 2.15].
+  for (int i = 37; i <= 43; ++i) {
+    float v = 0.0f;
+    ASSERT_TRUE(acc.probeValue(openvdb::Coord(i, 0, 0), v)) << i;
+    EXPECT_NEAR(v, 2.0 - 0.05 * i, 1e-5);
+  }
+  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(36, 0, 0)));
+  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(44, 0, 0)));
+  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(40, 1, 0)));
+  EXPECT_EQ(stats.voxel_updates, 7u);
+  // Space carving clears the ray from min_range on.
+  ScanIntegrationConfig carve;
+  carve.space_carving = true;
+  Volume carved({0.05, 0.15});
+  IntegrateScan(carved, scan, Pose::Identity(), carve);
+  EXPECT_NEAR(carved.tsdf().getConstAccessor().getValue(openvdb::Coord(20, 0, 0)), 0.15, 1e-6);
+  EXPECT_FALSE(carved.tsdf().getConstAccessor().isValueOn(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
+}
+
+TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
+  const sim::Scene scene = sim::MakeRoomScene(5);
+  Volume a({0.05, 0.15}), b({0.05, 0.15});
+  sim::LidarConfig lidar;
+  lidar.azimuth_steps = 1024;
+  for (const Pose& T : LidarPoses(false)) {
+    const PointCloud scan = sim::ScanLidar(scene, lidar, T);
+    ScanIntegrationConfig config;
+    config.weighting = Weighting::kLinearDropoff;
+    config.num_threads = 1;
+    IntegrateScan(a, scan, T, config);
+    config.num_threads = 2;
+    IntegrateScan(b, scan, T, config);
+  }
+  EXPECT_TRUE(test::SameGrids(a, b));
+}
+
+TEST(IntegrateScan, BadInputThrowsAndLeavesVolumeUntouched) {
+  Volume volume({0.05, 0.15});
+  PointCloud scan;
+  scan.points = {{2.0, 0.0, 0.0}};
+  IntegrateScan(volume, scan, Pose::Identity());
+  const size_t active = volume.ActiveVoxelCount();
+  PointCloud far = scan;
+  far.points.push_back({1e9, 0.0, 0.0});  // 2e10 voxels away
+  ScanIntegrationConfig wide;
+  wide.max_range_m = 1e10;
+  EXPECT_THROW(IntegrateScan(volume, far, Pose::Identity(), wide), Error);
+  ScanIntegrationConfig bad;
+  bad.min_range_m = 5.0, bad.max_range_m = 1.0;
+  EXPECT_THROW(IntegrateScan(volume, scan, Pose::Identity(), bad), Error);
+  bad = {};
+  bad.num_threads = -1;
+  EXPECT_THROW(IntegrateScan(volume, scan, Pose::Identity(), bad), Error);
+  Pose skewed = Pose::Identity();
+  skewed.linear() *= 2.0;
+  EXPECT_THROW(IntegrateScan(volume, scan, skewed), Error);
+  EXPECT_EQ(volume.ActiveVoxelCount(), active);
+}
+
+}  // namespace
+}  // namespace voxfuse
