@@ -62,7 +62,7 @@ int Run(const std::vector<std::string>& raw) {
                  "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
                  "         volume of --voxel / --trunc.\n"
                  "Suggested settings: Stanford bunny scans --max-dist 0.02 --final-dist 0.001;\n"
-                 "outdoor lidar --max-dist 1 --final-dist 0.25 --source-voxel 0.1.\n\n"
+                 "outdoor lidar --max-dist 1 --final-dist 0.05 --source-voxel 0.05.\n\n"
               << args.HelpText();
     return 0;
   }

@@ -59,7 +59,7 @@ int Run(const std::vector<std::string>& raw) {
     std::cout << "Tracks the sensor frame to model: each frame is registered to the TSDF built so far (point-to-SDF,\n"
                  "constant-velocity prediction) and fused at the estimate. Only the first ground-truth pose is used\n"
                  "(identity if the log has none). Frames that fail (too few points on the map or mean |sdf| above a\n"
-                 "quarter of the truncation) are reported lost and not fused. Writes trajectory.txt (TUM format,\n"
+                 "half the truncation) are reported lost and not fused. Writes trajectory.txt (TUM format,\n"
                  "time = the log's timestamp or frame index), map.vdb, mesh.ply, preview.png. With ground truth,\n"
                  "also reports the ATE RMSE (after rigid alignment).\n\n"
               << args.HelpText();

@@ -54,6 +54,24 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
   return out;
 }
 
+Eigen::Vector3d PcaNormal(const CloudKdTree& tree, const Eigen::Vector3d& p, int k, double radius_m) {
+  const auto neighbours = tree.KNearest(p, k, radius_m);
+  if (neighbours.size() < 3) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& [j, d2] : neighbours) mean += tree.point(j);
+  mean /= static_cast<double>(neighbours.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& [j, d2] : neighbours) {
+    const Eigen::Vector3d d = tree.point(j) - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
+  const Eigen::Vector3d n = eig.eigenvectors().col(0);
+  if (!n.allFinite() || n.norm() < 0.5) return Eigen::Vector3d::Zero();
+  return n.normalized();
+}
+
 std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
                                                          const RegistrationNormalsConfig& config) {
   Require(config.k_neighbors >= 3, "RegistrationNormalsConfig.k_neighbors must be at least 3");
@@ -67,21 +85,8 @@ std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud
 #endif
   for (long i = 0; i < static_cast<long>(cloud.size()); ++i) {
     const Eigen::Vector3d& p = cloud.points[static_cast<size_t>(i)];
-    const auto neighbours = tree.KNearest(p, config.k_neighbors, config.max_radius_m);
-    if (neighbours.size() < 3) continue;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& [j, d2] : neighbours) mean += tree.point(j);
-    mean /= static_cast<double>(neighbours.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& [j, d2] : neighbours) {
-      const Eigen::Vector3d d = tree.point(j) - mean;
-      cov.noalias() += d * d.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-    eig.computeDirect(cov);
-    Eigen::Vector3d n = eig.eigenvectors().col(0);
-    if (!n.allFinite() || n.norm() < 0.5) continue;
-    n.normalize();
+    Eigen::Vector3d n = PcaNormal(tree, p, config.k_neighbors, config.max_radius_m);
+    if (n.squaredNorm() == 0.0) continue;
     if (n.dot(viewpoint - p) < 0.0) n = -n;
     normals[static_cast<size_t>(i)] = n;
   }

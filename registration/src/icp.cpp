@@ -7,6 +7,10 @@
 
 #include <cmath>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace voxfuse {
 
 namespace {
@@ -23,40 +27,91 @@ void Validate(const IcpConfig& c) {
   Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
 }
 
-/// Shared ICP driver; `add_pair(q, target_index, kernel, system)` adds the rows of one correspondence.
-template <typename AddPair>
-RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, const Pose& T_init,
-                          const IcpConfig& config, AddPair&& add_pair) {
+/// Target normals computed on first use (a normal is a deterministic function of the target point's
+/// neighbourhood, so computing only the matched ones gives the same result as computing all of them).
+class LazyNormals {
+ public:
+  LazyNormals(const PointCloud& target, const CloudKdTree& tree, const IcpConfig& config)
+      : target_(target), tree_(tree), config_(config) {
+    if (target.HasNormals()) return;
+    normals_.assign(target.size(), Eigen::Vector3d::Zero());
+    done_.assign(target.size(), 0);
+  }
+  /// Makes sure every index in `used` has its normal (in parallel, each computed once).
+  void Prepare(const std::vector<int>& matches) {
+    if (target_.HasNormals()) return;
+    std::vector<int> todo;
+    for (int j : matches)
+      if (j >= 0 && !done_[static_cast<size_t>(j)]) {
+        done_[static_cast<size_t>(j)] = 1;
+        todo.push_back(j);
+      }
+    const double radius = 4.0 * config_.max_correspondence_distance_m;
+#ifdef _OPENMP
+    const int threads = config_.num_threads > 0 ? config_.num_threads : omp_get_max_threads();
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 128) if (threads > 1)
+#endif
+    for (long t = 0; t < static_cast<long>(todo.size()); ++t) {
+      const size_t j = static_cast<size_t>(todo[static_cast<size_t>(t)]);
+      normals_[j] = PcaNormal(tree_, target_.points[j], config_.normal_k_neighbors, radius);
+    }
+  }
+  const Eigen::Vector3d& operator[](int j) const {
+    return target_.HasNormals() ? target_.normals[static_cast<size_t>(j)] : normals_[static_cast<size_t>(j)];
+  }
+
+ private:
+  const PointCloud& target_;
+  const CloudKdTree& tree_;
+  const IcpConfig& config_;
+  std::vector<Eigen::Vector3d> normals_;
+  std::vector<char> done_;
+};
+
+/// Shared ICP driver: nearest neighbours in parallel, then `prepare(matches)`, then the linear system where
+/// `add_pair(q, target_index, kernel, system)` adds the rows of one correspondence.
+template <typename Prepare, typename AddPair>
+RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, const CloudKdTree& tree,
+                          const Pose& T_init, const IcpConfig& config, Prepare&& prepare, AddPair&& add_pair) {
   RegistrationResult result;
   result.T_target_source = T_init;
   if (source.empty() || target.empty()) return result;
   const std::vector<Eigen::Vector3d> src =
       config.source_voxel_m > 0.0 ? VoxelDownsample(source, config.source_voxel_m).points : source.points;
-  const CloudKdTree tree(target.points);
   const double final_distance = config.final_correspondence_distance_m > 0.0
                                     ? config.final_correspondence_distance_m
                                     : config.max_correspondence_distance_m;
+  std::vector<int> matches(src.size());
+#ifdef _OPENMP
+  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+#endif
   Pose T = T_init;
   LinearSystem last;
   bool converged = false;
   for (double distance = config.max_correspondence_distance_m;;) {
     RobustKernel kernel = config.kernel;
     if (kernel.scale_m <= 0.0) kernel.scale_m = distance;
+    // Coarse stages only need to bring the next stage into its basin: their thresholds grow with the distance.
+    const double relax = distance / final_distance;
     converged = false;
     for (int it = 0; it < config.max_iterations; ++it) {
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 256) if (threads > 1)
+#endif
+      for (long i = 0; i < static_cast<long>(src.size()); ++i)
+        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i)], distance).first;
+      prepare(matches);
       last = BuildLinearSystem(
           src.size(), config.num_threads, [] { return 0; },
           [&](int, size_t i, LinearSystem& system) {
-            const Eigen::Vector3d q = T * src[i];
-            const auto [j, d2] = tree.Nearest(q, distance);
-            if (j < 0) return;
-            if (add_pair(q, j, kernel, system)) ++system.points;
+            if (matches[i] < 0) return;
+            if (add_pair(T * src[i], matches[i], kernel, system)) ++system.points;
           });
       ++result.iterations;
       if (last.points < 6) break;
       const Vector6d delta = SolveGaussNewton(last);
       T = ExpSe3(delta) * T;
-      if (SmallUpdate(delta, config.translation_eps_m, config.rotation_eps_rad)) {
+      if (SmallUpdate(delta, relax * config.translation_eps_m, relax * config.rotation_eps_rad)) {
         converged = true;
         break;
       }
@@ -81,7 +136,8 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
 RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
-  return RunIcp(source, target, T_target_source_init, config,
+  const CloudKdTree tree(target.points);
+  return RunIcp(source, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
                 [&](const Eigen::Vector3d& q, int j, const RobustKernel& kernel, LinearSystem& system) {
                   const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
                   const double w = kernel.Weight(e.norm());
@@ -101,20 +157,12 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
-  if (source.empty() || target.empty()) return RunIcp(source, target, T_target_source_init, config,
-                                                      [](auto&&...) { return false; });
-  std::vector<Eigen::Vector3d> estimated;
-  if (!target.HasNormals()) {
-    RegistrationNormalsConfig nc;
-    nc.k_neighbors = config.normal_k_neighbors;
-    nc.max_radius_m = std::max(config.max_correspondence_distance_m, 1e-9) * 4.0;
-    nc.num_threads = config.num_threads;
-    estimated = EstimateRegistrationNormals(target, nc);
-  }
-  const std::vector<Eigen::Vector3d>& normals = target.HasNormals() ? target.normals : estimated;
-  return RunIcp(source, target, T_target_source_init, config,
+  const CloudKdTree tree(target.points);
+  LazyNormals normals(target, tree, config);
+  return RunIcp(source, target, tree, T_target_source_init, config,
+                [&](const std::vector<int>& matches) { normals.Prepare(matches); },
                 [&](const Eigen::Vector3d& q, int j, const RobustKernel& kernel, LinearSystem& system) {
-                  const Eigen::Vector3d& n = normals[static_cast<size_t>(j)];
+                  const Eigen::Vector3d& n = normals[j];
                   if (n.squaredNorm() < 0.5) return false;  // no normal could be estimated there
                   const double r = n.dot(q - target.points[static_cast<size_t>(j)]);
                   system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(r));

@@ -40,7 +40,7 @@ TrackingFrameResult FrameToModelTracker::Register(const std::vector<Eigen::Vecto
   const Pose T_predicted = config_.constant_velocity ? T_world_last_ * T_last_previous_ : T_world_last_;
   frame.registration = RegisterToSdf(volume_, points_sensor, T_predicted, config_.registration);
   const RegistrationResult& r = frame.registration;
-  const double max_score = config_.max_score_m > 0.0 ? config_.max_score_m : 0.25 * volume_.truncation_m();
+  const double max_score = config_.max_score_m > 0.0 ? config_.max_score_m : 0.5 * volume_.truncation_m();
   const double used_fraction =
       points_sensor.empty() ? 0.0 : static_cast<double>(r.points_used) / static_cast<double>(points_sensor.size());
   frame.tracked = r.points_used >= config_.min_points_used && used_fraction >= config_.min_used_fraction &&

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <voxfuse/core/types.hpp>
+#include <voxfuse/registration/cloud_kdtree.hpp>
 
 namespace voxfuse {
 
@@ -21,5 +22,8 @@ struct RegistrationNormalsConfig {
 /// a zero normal (ICP point-to-plane then skips them).
 std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
                                                          const RegistrationNormalsConfig& config = {});
+
+/// Unoriented PCA normal at p from its k nearest points of `tree` within radius_m (zero with fewer than 3).
+Eigen::Vector3d PcaNormal(const CloudKdTree& tree, const Eigen::Vector3d& p, int k, double radius_m);
 
 }  // namespace voxfuse

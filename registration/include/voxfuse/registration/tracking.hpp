@@ -18,7 +18,7 @@ struct TrackingConfig {
   /// A frame is lost when fewer than this fraction of its registration points land in the observed band...
   double min_used_fraction = 0.15;
   size_t min_points_used = 200;  ///< ... or fewer than this many points are used ...
-  double max_score_m = 0.0;      ///< ... or the mean |sdf| exceeds this [m]; 0 = 0.25 * truncation
+  double max_score_m = 0.0;      ///< ... or the mean |sdf| exceeds this [m]; 0 = 0.5 * truncation
   DepthIntegrationConfig depth_integration;  ///< how tracked depth frames are fused
   ScanIntegrationConfig scan_integration;    ///< how tracked scans are fused
 };

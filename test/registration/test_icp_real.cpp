@@ -1,0 +1,82 @@
+// ICP on real scans against their reference poses: Stanford bunny (bun.conf) and a lidar pair (relative.txt).
+#include "test_data.hpp"
+
+#include <voxfuse/io/point_cloud_io.hpp>
+#include <voxfuse/io/trajectory_io.hpp>
+#include <voxfuse/registration/icp.hpp>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace voxfuse {
+namespace {
+
+double RotationErrorDeg(const Pose& a, const Pose& b) {
+  return Eigen::AngleAxisd((a.inverse() * b).rotation()).angle() * 180.0 / M_PI;
+}
+
+/// T_world_scan of one "bmesh" line of bun.conf. SOURCE.md: q = (qx, qy, qz, qw) and p_world = R(q)^T p + t.
+Pose BunnyPose(const std::string& scan) {
+  std::ifstream in(test::DataPath("stanford_bunny_scans/bun.conf"));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string kind, file;
+    double t[3], q[4];
+    if (!(s >> kind >> file >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >> q[3])) continue;
+    if (kind != "bmesh" || file != scan + ".ply") continue;
+    Pose T = Pose::Identity();
+    T.linear() = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix().transpose();
+    T.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+    return T;
+  }
+  ADD_FAILURE() << "no bmesh line for " << scan;
+  return Pose::Identity();
+}
+
+/// The bunny settings `voxfuse register` documents: 2 cm -> 1 mm correspondence distance.
+IcpConfig BunnyConfig() {
+  IcpConfig c;
+  c.max_correspondence_distance_m = 0.02;
+  c.final_correspondence_distance_m = 0.001;
+  c.max_iterations = 100;
+  return c;
+}
+
+void CheckBunnyPair(const std::string& source_scan) {
+  VOXFUSE_REQUIRE_DATA("stanford_bunny_scans/bun.conf");
+  const PointCloud target = io::ReadPointCloud(test::DataPath("stanford_bunny_scans/bun000.ply"));
+  const PointCloud source = io::ReadPointCloud(test::DataPath("stanford_bunny_scans/" + source_scan + ".ply"));
+  const Pose T_truth = BunnyPose("bun000").inverse() * BunnyPose(source_scan);
+  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), BunnyConfig());
+  const double et = (r.T_target_source.translation() - T_truth.translation()).norm();
+  const double er = RotationErrorDeg(r.T_target_source, T_truth);
+  std::cout << source_scan << ": " << et * 1000 << " mm, " << er << " deg, " << r.iterations << " iterations\n";
+  EXPECT_LT(et, 0.001);  // the bar: 1 mm
+  EXPECT_LT(er, 0.5);    // and 0.5 degree, from identity
+}
+
+TEST(IcpRealData, BunnyBun045ToBun000FromIdentity) { CheckBunnyPair("bun045"); }
+TEST(IcpRealData, BunnyBun315ToBun000FromIdentity) { CheckBunnyPair("bun315"); }
+
+TEST(IcpRealData, LidarPairMatchesReferenceRelativePose) {
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
+  const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
+  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
+  IcpConfig c;  // the lidar settings `voxfuse register` documents
+  c.max_correspondence_distance_m = 1.0;
+  c.final_correspondence_distance_m = 0.05;
+  c.source_voxel_m = 0.05;
+  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
+  const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+  const double er = RotationErrorDeg(r.T_target_source, T_reference);
+  std::cout << "lidar: " << et * 100 << " cm, " << er << " deg, " << r.iterations << " iterations\n";
+  EXPECT_LT(et, 0.02);  // the bar against the (GICP-derived) reference: 2 cm
+  EXPECT_LT(er, 0.2);   // and 0.2 degree
+}
+
+}  // namespace
+}  // namespace voxfuse

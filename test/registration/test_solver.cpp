@@ -1,0 +1,129 @@
+// The shared Gauss-Newton pieces: SE(3) exponential, Jacobian rows, deterministic reduction, kd-tree.
+#include <voxfuse/registration/cloud_kdtree.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
+#include <voxfuse/registration/gauss_newton.hpp>
+
+#include <gtest/gtest.h>
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include <random>
+
+namespace voxfuse {
+namespace {
+
+Eigen::Matrix4d Hat(const Vector6d& d) {
+  Eigen::Matrix4d X = Eigen::Matrix4d::Zero();
+  X.block<3, 3>(0, 0) << 0, -d[5], d[4], d[5], 0, -d[3], -d[4], d[3], 0;
+  X.block<3, 1>(0, 3) = d.head<3>();
+  return X;
+}
+
+TEST(ExpSe3, MatchesTheMatrixExponential) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (double scale : {1e-10, 1e-4, 0.3, 2.5}) {
+    Vector6d d;
+    for (int i = 0; i < 6; ++i) d[i] = u(rng) * scale;
+    const Eigen::Matrix4d expected = Hat(d).exp();
+    EXPECT_TRUE(ExpSe3(d).matrix().isApprox(expected, 1e-10)) << "scale " << scale;
+  }
+}
+
+TEST(PointJacobianRow, MatchesNumericalDerivativeOfTheLeftPerturbation) {
+  const Eigen::Vector3d g(0.3, -0.5, 0.8), q(1.2, -0.7, 2.1);
+  const Row6d J = PointJacobianRow(g, q);
+  const double h = 1e-6;
+  for (int i = 0; i < 6; ++i) {
+    Vector6d d = Vector6d::Zero();
+    d[i] = h;
+    const double numeric = (g.dot(ExpSe3(d) * q) - g.dot(ExpSe3(-d) * q)) / (2 * h);
+    EXPECT_NEAR(J[i], numeric, 1e-8);
+  }
+}
+
+TEST(SolveGaussNewton, RecoversAKnownSmallMotionFromPlaneResiduals) {
+  // Residuals n.(T p) - d of points on three orthogonal planes: one GN step from identity is exact to first order.
+  Vector6d truth;
+  truth << 0.01, -0.02, 0.015, 0.004, -0.003, 0.002;
+  const Pose T = ExpSe3(truth);
+  LinearSystem sys;
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 300; ++i) {
+    const int axis = i % 3;
+    Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    p[axis] = 0.0;  // on plane x_axis = 0 (target); source = T^-1 p so that T * source lies on it
+    const Eigen::Vector3d s = T.inverse() * p;
+    const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
+    sys.AddRow(PointJacobianRow(n, s), n.dot(s), 1.0);
+  }
+  const Vector6d delta = SolveGaussNewton(sys);
+  EXPECT_LT((delta - truth).norm(), 1e-3);  // second-order terms of a 2 cm / 0.3 deg motion
+}
+
+TEST(BuildLinearSystem, IsBitIdenticalForAnyThreadCount) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Vector3d> pts(20000);
+  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
+  auto add = [&](int, size_t i, LinearSystem& s) {
+    s.AddRow(PointJacobianRow(pts[i].normalized(), pts[i]), pts[i].x(), 0.5 + 0.5 * std::abs(pts[i].y()));
+    ++s.points;
+  };
+  const LinearSystem a = BuildLinearSystem(pts.size(), 1, [] { return 0; }, add);
+  const LinearSystem b = BuildLinearSystem(pts.size(), 2, [] { return 0; }, add);
+  const LinearSystem c = BuildLinearSystem(pts.size(), 7, [] { return 0; }, add);
+  EXPECT_TRUE(a.H == b.H && a.H == c.H);
+  EXPECT_TRUE(a.b == b.b && a.b == c.b);
+  EXPECT_EQ(a.points, pts.size());
+}
+
+TEST(CloudKdTree, AgreesWithBruteForce) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Vector3d> pts(3000);
+  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
+  const CloudKdTree tree(pts);
+  for (int q = 0; q < 200; ++q) {
+    const Eigen::Vector3d query(u(rng), u(rng), u(rng));
+    std::vector<std::pair<double, int>> all;
+    for (size_t i = 0; i < pts.size(); ++i) all.push_back({(pts[i] - query).squaredNorm(), static_cast<int>(i)});
+    std::sort(all.begin(), all.end());
+    const auto [nn, d2] = tree.Nearest(query, 10.0);
+    EXPECT_EQ(nn, all[0].second);
+    const auto knn = tree.KNearest(query, 8, 10.0);
+    ASSERT_EQ(knn.size(), 8u);
+    for (int k = 0; k < 8; ++k) EXPECT_EQ(knn[static_cast<size_t>(k)].first, all[static_cast<size_t>(k)].second);
+    // The radius limit: nothing within a radius smaller than the nearest distance.
+    EXPECT_EQ(tree.Nearest(query, 0.999 * std::sqrt(all[0].first)).first, -1);
+  }
+}
+
+TEST(EstimateRegistrationNormals, RecoversAPlaneNormalFacingTheViewpoint) {
+  PointCloud plane;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.3, 1.0).normalized();
+  const Eigen::Vector3d a = n.unitOrthogonal(), b = n.cross(a);
+  for (int i = 0; i < 2000; ++i) plane.points.push_back(u(rng) * a + u(rng) * b);
+  Pose sensor = Pose::Identity();
+  sensor.translation() = -3.0 * n;  // the sensor is on the -n side, so normals must flip to -n
+  plane.T_cloud_sensor = sensor;
+  const auto normals = EstimateRegistrationNormals(plane);
+  for (const auto& m : normals) EXPECT_GT(m.dot(-n), 0.9999);  // exact plane: PCA normal is exact
+}
+
+TEST(VoxelDownsample, KeepsOneCentroidPerVoxel) {
+  PointCloud c;
+  c.points = {{0.01, 0.01, 0.01}, {0.03, 0.03, 0.03}, {0.11, 0.0, 0.0}, {-0.01, 0.0, 0.0}};
+  const PointCloud d = VoxelDownsample(c, 0.1);
+  ASSERT_EQ(d.size(), 3u);
+  // Sorted by voxel key: (-1,0,0), (0,0,0), (1,0,0).
+  EXPECT_TRUE(d.points[0].isApprox(Eigen::Vector3d(-0.01, 0, 0)));
+  EXPECT_TRUE(d.points[1].isApprox(Eigen::Vector3d(0.02, 0.02, 0.02)));
+  EXPECT_TRUE(d.points[2].isApprox(Eigen::Vector3d(0.11, 0, 0)));
+}
+
+}  // namespace
+}  // namespace voxfuse
