@@ -46,17 +46,18 @@ struct RasterPoint {
   float z_m, noise_var_m2;
 };
 
-struct KeyIndex {
-  std::uint64_t key;   ///< compact cell key; kInvalid sorts after every cell
-  std::uint32_t index; ///< position in the input cloud
+/// Sort record: the stable radix sort keeps input order within a cell, so no point index is needed, and the
+/// per-cell fold then reads its points sequentially.
+struct KeyedPoint {
+  std::uint64_t key;  ///< compact cell key; one past the last cell for dropped points (sorts last)
+  float z_m;
+  float noise_var_m2;
 };
-
-constexpr std::uint64_t kInvalid = std::numeric_limits<std::uint64_t>::max();
 
 /// Reused buffers (one set per calling thread) so repeated scans do not reallocate.
 struct Scratch {
   std::vector<RasterPoint> points;
-  std::vector<KeyIndex> keys, keys_tmp;
+  std::vector<KeyedPoint> keys, keys_tmp;
   std::vector<std::uint32_t> run_start;
   std::vector<CellKey> run_keys;
   std::vector<std::int32_t> positions;
@@ -65,7 +66,7 @@ struct Scratch {
 
 /// Stable LSD radix sort on the low `bits` bits of the key (11-bit digits), parallel histogram and scatter over
 /// contiguous chunks so equal keys keep input order.
-void RadixSort(std::vector<KeyIndex>& a, std::vector<KeyIndex>& tmp, int bits, int threads, std::vector<size_t>& hist) {
+void RadixSort(std::vector<KeyedPoint>& a, std::vector<KeyedPoint>& tmp, int bits, int threads, std::vector<size_t>& hist) {
   constexpr int kDigitBits = 11;
   constexpr size_t kBuckets = size_t{1} << kDigitBits;
   const size_t n = a.size();
@@ -98,7 +99,7 @@ void RadixSort(std::vector<KeyIndex>& a, std::vector<KeyIndex>& tmp, int bits, i
 }
 
 /// Folds one cell's points (in input order) into its state: Welford or 1D Kalman, with Mahalanobis gating.
-void FuseRun(ElevationCell& cell, const RasterPoint* pts, const KeyIndex* run, size_t count, bool kalman,
+void FuseRun(ElevationCell& cell, const KeyedPoint* run, size_t count, bool kalman,
              const CloudIntegrationConfig& config, double timestamp_s, size_t& fused, size_t& gated) {
   double mean = cell.mean_m, var = cell.variance_m2;
   double lo = cell.min_m, hi = cell.max_m;
@@ -107,7 +108,7 @@ void FuseRun(ElevationCell& cell, const RasterPoint* pts, const KeyIndex* run, s
   const double floor2 = config.gate_floor_m * config.gate_floor_m;
   bool fresh = n == 0 && n_gated == 0;
   for (size_t q = 0; q < count; ++q) {
-    const RasterPoint& p = pts[run[q].index];
+    const KeyedPoint& p = run[q];
     const double z = p.z_m;
     const double r = kalman ? std::max<double>(p.noise_var_m2, 1e-12) : 0.0;
     if (fresh) {
@@ -194,6 +195,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   const Eigen::Vector3d t = T_world_sensor.translation() - origin;
   const Eigen::Vector3d sensor_local = config.sensor_origin_world.value_or(T_world_sensor.translation()) - origin;
   const double inv_cell = 1.0 / cell;
+  const bool need_range = kalman || config.min_range_m > 0.0 || std::isfinite(config.max_range_m);
   constexpr double kLimit = 1 << 30;
 
   static thread_local Scratch scratch;  // per calling thread; OpenMP workers reach it through `s`
@@ -207,11 +209,11 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     reduction(min : i_min, j_min) reduction(max : i_max, j_max)
   for (std::int64_t q = 0; q < nn; ++q) {
     const Eigen::Vector3d p = R * points_sensor.points[q] + t;
-    const double range = (p - sensor_local).norm();
+    const double range = need_range ? (p - sensor_local).norm() : 0.0;
     const double fi = std::floor(p.x() * inv_cell), fj = std::floor(p.y() * inv_cell);
     RasterPoint& rp = s.points[q];
-    if (!(std::isfinite(range) && range >= config.min_range_m && range <= config.max_range_m &&
-          std::abs(fi) < kLimit && std::abs(fj) < kLimit && std::isfinite(p.z()))) {
+    if (!(std::abs(fi) < kLimit && std::abs(fj) < kLimit && std::isfinite(p.z()) && range >= config.min_range_m &&
+          range <= config.max_range_m)) {  // NaN fails every comparison
       rp.i = std::numeric_limits<std::int32_t>::min();
       continue;
     }
@@ -243,7 +245,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
             ? invalid_key
             : static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) * width +
                   static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.j) - j_min);
-    s.keys[q] = {key, static_cast<std::uint32_t>(q)};
+    s.keys[q] = {key, rp.z_m, rp.noise_var_m2};
   }
   RadixSort(s.keys, s.keys_tmp, bits, threads, s.histogram);
 
@@ -274,7 +276,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256) reduction(+ : fused, gated)
   for (std::int64_t r = 0; r < runs; ++r) {
     const size_t begin = s.run_start[r], end = s.run_start[r + 1];
-    FuseRun(cells[static_cast<size_t>(s.positions[r])], s.points.data(), &s.keys[begin], end - begin, kalman, config,
+    FuseRun(cells[static_cast<size_t>(s.positions[r])], &s.keys[begin], end - begin, kalman, config,
             timestamp_s, fused, gated);
   }
   stats.points_fused = fused;

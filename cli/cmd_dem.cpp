@@ -1,0 +1,193 @@
+// voxfuse dem: a digital elevation map from lidar logs, LAS tiles, point clouds or a fused volume.
+#include "args.hpp"
+#include "command.hpp"
+#include "json.hpp"
+#include "progress.hpp"
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/fusion/dem_from_volume.hpp>
+#include <voxfuse/fusion/elevation_grids.hpp>
+#include <voxfuse/fusion/elevation_integration.hpp>
+#include <voxfuse/io/dem_io.hpp>
+#include <voxfuse/io/kitti.hpp>
+#include <voxfuse/io/las.hpp>
+#include <voxfuse/io/point_cloud_io.hpp>
+#include <voxfuse/io/vdb_io.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+namespace voxfuse::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string UnitCode(const io::LasHeaderInfo& header) {
+  if (!header.horizontal_unit) return "m";
+  const double m = header.horizontal_unit->metres_per_unit;
+  if (std::abs(m - 1200.0 / 3937.0) < 1e-9) return "us-ft";
+  if (std::abs(m - 0.3048) < 1e-9) return "ft";
+  if (std::abs(m - 1.0) < 1e-9) return "m";
+  throw Error("LAS horizontal unit '" + header.horizontal_unit->name + "' is not m, ft or us-ft");
+}
+
+/// Fusion totals; seconds counts IntegrateCloud only (not file reading).
+struct Totals {
+  size_t points = 0;
+  size_t gated = 0;
+  double seconds = 0.0;
+};
+
+void Fuse(ElevationMap& map, const PointCloud& cloud, const Pose& T, double time_s,
+          const CloudIntegrationConfig& config, Totals& totals) {
+  const auto start = Clock::now();
+  const CloudIntegrationStats stats = IntegrateCloud(map, cloud, T, time_s, config);
+  totals.seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  totals.points += stats.points_fused + stats.points_gated;
+  totals.gated += stats.points_gated;
+}
+
+int Run(const std::vector<std::string>& raw) {
+  Args args("voxfuse dem (--kitti DIR | --las FILE... | --cloud FILE... | --map MAP.vdb) --cell M --out DIR [--json]",
+            {{"kitti", "KITTI-style log folder (velodyne/*.bin, poses)", true, false, ""},
+             {"las", "LAS tile (uncompressed 1.0-1.4), repeatable", true, true, ""},
+             {"cloud", "PCD or PLY cloud in world coordinates, repeatable", true, true, ""},
+             {"map", "a fused TSDF volume (.vdb: DEM from its zero crossings) or a saved DEM (dem.vdb)", true, false, ""},
+             {"cell", "DEM cell size in the input's horizontal unit (m, or ft for a feet LAS)", true, false, ""},
+             {"class", "LAS only: keep points of this ASPRS class (2 = ground)", true, false, ""},
+             {"out", "output folder (created): dem.tif, dem.png (+ .json scale), hillshade.png, dem.vdb", true, false, ""},
+             {"epsg", "projected CRS code for the GeoTIFF", true, false, "from the LAS header, else user-defined"},
+             {"noise-a", "range noise sigma(r) = a + b r [m]; 0 and 0 = Welford statistics", true, false, "0"},
+             {"noise-b", "range noise slope [m/m]", true, false, "0"},
+             {"max-range", "KITTI/cloud: drop points farther from the sensor [m] (default: keep all)", true, false, ""},
+             {"min-weight", "--map volume: weight needed on both sides of a crossing", true, false, "1"},
+             {"threads", "OpenMP threads, 0 = all", true, false, "0"},
+             {"json", "print one JSON object", false, false, ""}},
+            raw);
+  if (args.help()) {
+    std::cout << "Builds a digital elevation map (mean, variance, count, min, max per cell) and writes a GeoTIFF\n"
+                 "(band 1 elevation, band 2 variance), a 16-bit PNG height map with its scale, a hillshade preview\n"
+                 "and the map itself (dem.vdb, lossless).\n\n"
+              << args.HelpText();
+    return 0;
+  }
+  const int sources = args.Has("kitti") + args.Has("las") + args.Has("cloud") + args.Has("map");
+  if (sources != 1) throw UsageError("give exactly one of --kitti, --las, --cloud, --map");
+  const double cell = args.GetPositive("cell");
+  const fs::path out = args.Get("out");
+  if (args.Has("class") && !args.Has("las")) throw UsageError("--class applies to --las input only");
+  CloudIntegrationConfig config;
+  config.noise_a_m = args.GetDouble("noise-a");
+  config.noise_b = args.GetDouble("noise-b");
+  config.num_threads = static_cast<int>(args.GetInt("threads"));
+  if (args.Has("max-range")) config.max_range_m = args.GetPositive("max-range");
+  if (config.num_threads < 0) throw UsageError("--threads must be >= 0");
+  int epsg = args.Has("epsg") ? static_cast<int>(args.GetInt("epsg")) : 0;
+
+  ElevationMapConfig map_config;
+  map_config.cell_size_m = cell;
+  ElevationMap map(map_config);
+  Totals totals;
+  std::string source;
+  if (args.Has("kitti")) {
+    source = "kitti";
+    const io::KittiLog log = io::ReadKittiLog(args.Get("kitti"));
+    ProgressBar bar("dem", log.scan_paths.size());
+    for (size_t k = 0; k < log.scan_paths.size(); ++k) {
+      Fuse(map, io::ReadKittiScan(log.scan_paths[k]), log.T_world_velo[k], static_cast<double>(k), config, totals);
+      bar.Update(k + 1);
+    }
+  } else if (args.Has("las")) {
+    source = "las";
+    const auto files = args.All("las");
+    const long keep = args.Has("class") ? args.GetInt("class") : -1;
+    for (const auto& file : files) {
+      const io::LasCloud las = io::ReadLas(file);
+      if (!map.has_origin()) {
+        // Local origin and unit of the first tile; later tiles are placed relative to it in double.
+        map_config.origin_world =
+            Eigen::Vector3d(std::floor(las.origin.x()), std::floor(las.origin.y()), std::floor(las.origin.z()));
+        map_config.units = UnitCode(las.header);
+        map = ElevationMap(map_config);
+        if (!args.Has("epsg")) epsg = las.header.epsg;
+      }
+      PointCloud cloud;  // relative to the tile's origin; the pose adds it back in double
+      for (size_t q = 0; q < las.size(); ++q)
+        if (keep < 0 || las.classification[q] == keep) cloud.points.push_back(las.points[q]);
+      Fuse(map, cloud, Pose(Eigen::Translation3d(las.origin)), 0.0, config, totals);
+    }
+  } else if (args.Has("cloud")) {
+    source = "cloud";
+    for (const auto& file : args.All("cloud")) {
+      const PointCloud cloud = io::ReadPointCloud(file);
+      CloudIntegrationConfig c = config;
+      if (cloud.T_cloud_sensor) c.sensor_origin_world = cloud.T_cloud_sensor->translation();
+      Fuse(map, cloud, Pose::Identity(), 0.0, c, totals);
+    }
+  } else {
+    source = "map";
+    const fs::path file = args.Get("map");
+    const auto start = Clock::now();
+    try {
+      map = ElevationMapFromGrids(io::LoadElevationGrids(file));
+    } catch (const Error&) {  // not a saved DEM: a TSDF volume
+      DemFromVolumeConfig dc;
+      dc.cell_size_m = cell;
+      dc.min_weight = static_cast<float>(args.GetDouble("min-weight"));
+      dc.num_threads = config.num_threads;
+      map = DemFromVolume(io::LoadVolume(file), dc);
+    }
+    totals.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    for (const auto& c : map.cells()) totals.points += c.count;
+  }
+  if (map.empty()) throw Error("voxfuse dem: no point fell on the map (check --class and the input files)");
+
+  fs::create_directories(out);
+  const openvdb::GridPtrVec grids = ElevationMapToGrids(map);
+  const io::DemRaster dem = io::DemRasterFromGrids(grids, epsg);
+  io::WriteDemGeoTiff(out / "dem.tif", dem);
+  io::WriteDemPng16(out / "dem.png", dem);
+  io::WriteHillshadePng(out / "hillshade.png", dem);
+  io::SaveElevationGrids(grids, out / "dem.vdb");
+
+  const double pps = totals.seconds > 0 ? totals.points / totals.seconds : 0.0;
+  if (args.Has("json")) {
+    JsonObject json;
+    json.Add("source", source)
+        .Add("cell_size", cell)
+        .Add("units", map.config().units)
+        .Add("cells", map.size())
+        .Add("points", totals.points)
+        .Add("points_gated", totals.gated)
+        .Add("points_per_second", pps)
+        .Add("elevation_min", dem.min_elevation)
+        .Add("elevation_max", dem.max_elevation)
+        .Add("memory_bytes", map.MemoryBytes())
+        .Add("bytes_per_cell", static_cast<double>(map.MemoryBytes()) / map.size())
+        .Add("width", dem.raster.width)
+        .Add("height", dem.raster.height)
+        .Add("top_left_x", dem.raster.top_left_x)
+        .Add("top_left_y", dem.raster.top_left_y)
+        .Add("epsg", epsg)
+        .Add("out", out.string());
+    std::cout << json.str() << "\n";
+  } else {
+    std::cout << "cells        " << map.size() << " (" << dem.raster.width << " x " << dem.raster.height << " raster, "
+              << cell << " " << map.config().units << ")\n"
+              << "points       " << totals.points << " (" << totals.gated << " gated as outliers), "
+              << pps / 1e6 << " M points/s\n"
+              << "elevation    " << dem.min_elevation << " .. " << dem.max_elevation << " " << map.config().units << "\n"
+              << "memory       " << map.MemoryBytes() / 1024.0 << " KiB\n"
+              << "wrote        " << (out / "dem.tif").string() << ", dem.png, dem.png.json, hillshade.png, dem.vdb\n";
+  }
+  return 0;
+}
+
+const bool kRegistered =
+    RegisterCommand({"dem", "digital elevation map (GeoTIFF, PNG, hillshade) from lidar, LAS, clouds or a volume", Run});
+
+}  // namespace
+}  // namespace voxfuse::cli
