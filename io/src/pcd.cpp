@@ -9,6 +9,7 @@
 #include "scalar_type.hpp"
 
 #include <cmath>
+#include <memory>
 #include <optional>
 
 namespace voxfuse::io {
@@ -141,7 +142,7 @@ PointCloudRead ReadPcd(const fs::path& file) {
   // Accessors for field f (component 0) of point i, one set per DATA kind.
   std::vector<double> ascii;   // values_per_point doubles per point
   std::vector<size_t> ascii_offset(h.fields.size());
-  std::string decompressed;    // structure of arrays
+  std::unique_ptr<char[]> decompressed;  // structure of arrays (uninitialised: LZF writes every byte)
   const char* records = nullptr;
   std::vector<size_t> soa_offset(h.fields.size());
   if (h.data == "ascii") {
@@ -174,8 +175,9 @@ PointCloudRead ReadPcd(const fs::path& file) {
     // LZF expands at most ~88x (264-byte references from 3-byte tokens).
     if (uncompressed > static_cast<std::uint64_t>(compressed) * 100 + 64) Fail(file, "corrupt PCD: implausible compression ratio");
     std::string error;
-    decompressed = detail::LzfDecompress(bytes.data() + h.data_offset + 8, compressed, uncompressed, error);
-    if (!error.empty()) Fail(file, "corrupt binary_compressed PCD data: " + error);
+    decompressed.reset(new char[uncompressed]);
+    if (!detail::LzfDecompress(bytes.data() + h.data_offset + 8, compressed, decompressed.get(), uncompressed, error))
+      Fail(file, "corrupt binary_compressed PCD data: " + error);
     for (size_t f = 0, o = 0; f < h.fields.size(); ++f) {
       soa_offset[f] = o;
       o += n * h.fields[f].type.size * h.fields[f].count;
@@ -185,7 +187,7 @@ PointCloudRead ReadPcd(const fs::path& file) {
     const PcdField& field = h.fields[f];
     if (!ascii.empty()) return ascii[i * h.values_per_point + ascii_offset[f]];
     if (records) return detail::LoadScalar(records + i * h.point_size + field.offset, field.type, false);
-    return detail::LoadScalar(decompressed.data() + soa_offset[f] + i * field.type.size * field.count, field.type, false);
+    return detail::LoadScalar(decompressed.get() + soa_offset[f] + i * field.type.size * field.count, field.type, false);
   };
   auto bits = [&](size_t i, int f) -> std::uint32_t {
     if (!ascii.empty()) {
@@ -195,7 +197,7 @@ PointCloudRead ReadPcd(const fs::path& file) {
       return detail::LoadAt<std::uint32_t>(reinterpret_cast<const char*>(&packed));
     }
     if (records) return detail::LoadBits32(records + i * h.point_size + h.fields[f].offset, false);
-    return detail::LoadBits32(decompressed.data() + soa_offset[f] + i * 4 * h.fields[f].count, false);
+    return detail::LoadBits32(decompressed.get() + soa_offset[f] + i * 4 * h.fields[f].count, false);
   };
 
   PointCloudRead result;
