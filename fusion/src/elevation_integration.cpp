@@ -40,6 +40,12 @@ int TeamSize() {
 #endif
 }
 
+/// floor() for |v| < 2^30 without a libm call (baseline x86-64 has no SSE4.1 round instruction).
+inline std::int32_t FloorToInt(double v) {
+  const auto t = static_cast<std::int32_t>(v);  // truncates towards zero
+  return t - (v < static_cast<double>(t) ? 1 : 0);
+}
+
 /// One point after transformation: its cell, height relative to the origin and measurement variance.
 struct RasterPoint {
   std::int32_t i, j;
@@ -210,15 +216,15 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   for (std::int64_t q = 0; q < nn; ++q) {
     const Eigen::Vector3d p = R * points_sensor.points[q] + t;
     const double range = need_range ? (p - sensor_local).norm() : 0.0;
-    const double fi = std::floor(p.x() * inv_cell), fj = std::floor(p.y() * inv_cell);
+    const double u = p.x() * inv_cell, v = p.y() * inv_cell;
     RasterPoint& rp = s.points[q];
-    if (!(std::abs(fi) < kLimit && std::abs(fj) < kLimit && std::isfinite(p.z()) && range >= config.min_range_m &&
+    if (!(std::abs(u) < kLimit && std::abs(v) < kLimit && std::isfinite(p.z()) && range >= config.min_range_m &&
           range <= config.max_range_m)) {  // NaN fails every comparison
       rp.i = std::numeric_limits<std::int32_t>::min();
       continue;
     }
-    rp.i = static_cast<std::int32_t>(fi);
-    rp.j = static_cast<std::int32_t>(fj);
+    rp.i = FloorToInt(u);
+    rp.j = FloorToInt(v);
     rp.z_m = static_cast<float>(p.z());
     const double sigma = config.noise_a_m + config.noise_b * range;
     rp.noise_var_m2 = static_cast<float>(sigma * sigma);
@@ -231,19 +237,26 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     stats.points_dropped = n;
     return stats;
   }
-  // Compact keys over the scan's bounding box: row-major in (i, j), which is also a cache-friendly tree order.
-  const std::uint64_t width = static_cast<std::uint64_t>(static_cast<std::int64_t>(j_max) - j_min + 1);
-  const std::uint64_t max_key = (static_cast<std::uint64_t>(static_cast<std::int64_t>(i_max) - i_min) + 1) * width;
-  int bits = 1;
-  while (bits < 64 && (max_key >> bits) != 0) ++bits;
-  const std::uint64_t invalid_key = max_key;  // one past the last cell, fits in `bits`
+  // Compact keys over the scan's bounding box: (i - i_min) << j_bits | (j - j_min), i-major, which is also a
+  // cache-friendly order for the index tree; decoded with shifts. The invalid key has the top i bit pattern
+  // one past i_max, so it sorts after every cell.
+  const auto bit_width = [](std::uint64_t range) {
+    int b = 1;
+    while (b < 63 && (range >> b) != 0) ++b;
+    return b;
+  };
+  const int j_bits = bit_width(static_cast<std::uint64_t>(static_cast<std::int64_t>(j_max) - j_min));
+  const std::uint64_t i_span = static_cast<std::uint64_t>(static_cast<std::int64_t>(i_max) - i_min) + 1;
+  const int bits = bit_width(i_span) + j_bits;
+  const std::uint64_t invalid_key = i_span << j_bits;
+  const std::uint64_t j_mask = (std::uint64_t{1} << j_bits) - 1;
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (std::int64_t q = 0; q < nn; ++q) {
     const RasterPoint& rp = s.points[q];
     const std::uint64_t key =
         rp.i == std::numeric_limits<std::int32_t>::min()
             ? invalid_key
-            : static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) * width +
+            : (static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) << j_bits) |
                   static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.j) - j_min);
     s.keys[q] = {key, rp.z_m, rp.noise_var_m2};
   }
@@ -261,8 +274,8 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     }
     if (q == 0 || key != s.keys[q - 1].key) {
       s.run_start.push_back(static_cast<std::uint32_t>(q));
-      s.run_keys.push_back({static_cast<std::int32_t>(i_min + static_cast<std::int64_t>(key / width)),
-                            static_cast<std::int32_t>(j_min + static_cast<std::int64_t>(key % width))});
+      s.run_keys.push_back({static_cast<std::int32_t>(i_min + static_cast<std::int64_t>(key >> j_bits)),
+                            static_cast<std::int32_t>(j_min + static_cast<std::int64_t>(key & j_mask))});
     }
   }
   stats.points_dropped = n - valid_end;
