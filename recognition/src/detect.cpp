@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -51,6 +52,13 @@ Config WithThreads(Config c, int threads) {
 KeypointConfig KeypointThreads(KeypointConfig c, int threads) {
   c.iss.num_threads = c.harris.num_threads = c.sift.num_threads = threads;
   return c;
+}
+
+double Seconds(std::chrono::steady_clock::time_point& since) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = std::chrono::duration<double>(now - since).count();
+  since = now;
+  return s;
 }
 
 bool RankBefore(const Instance& a, const Instance& b) {
@@ -141,6 +149,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   Require(!model.empty(), "DetectPart: the model cloud is empty");
   const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
   const auto normals_cfg = WithThreads(config.normals, threads);
+  auto clock = std::chrono::steady_clock::now();
 
   // Scene surface points with normals, cropped to the region of interest.
   PointCloud surface;
@@ -169,11 +178,14 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
       Gather(model_cloud.points, DetectKeypoints(model_cloud, KeypointThreads(config.model_keypoints, threads)));
   st.scene_keypoints = scene_kp.size();
   st.model_keypoints = model_kp.size();
+  st.seconds_prepare = Seconds(clock);
   const auto shot_cfg = WithThreads(config.shot, threads);
   const ShotResult scene_shot = ComputeShot(surface, scene_tree, scene_kp, shot_cfg);
   const ShotResult model_shot = ComputeShot(model_cloud, model_tree, model_kp, shot_cfg);
+  st.seconds_shot = Seconds(clock);
   const auto corr = MatchDescriptors(View(model_shot), View(scene_shot), WithThreads(config.match, threads));
   st.correspondences = corr.size();
+  st.seconds_match = Seconds(clock);
   const auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, config.grouping);
   st.groups = groups.size();
 
@@ -194,6 +206,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   });
   if (config.max_hypotheses > 0 && hyps.size() > config.max_hypotheses) hyps.resize(config.max_hypotheses);
   st.hypotheses = hyps.size();
+  st.seconds_group = Seconds(clock);
   if (stats) *stats = st;
 
   DetectionScene scored{scene.volume, {}};
@@ -217,6 +230,8 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
     inst.group_size = h.group_size;
     instances.push_back(inst);
   }
+  st.seconds_refine = Seconds(clock);
+  if (stats) *stats = st;
   std::stable_sort(instances.begin(), instances.end(), RankBefore);
   std::vector<Instance> merged;
   for (const auto& inst : instances) {

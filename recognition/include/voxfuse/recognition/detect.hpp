@@ -84,6 +84,8 @@ struct DetectStats {
   size_t scene_points = 0, model_points = 0;
   size_t scene_keypoints = 0, model_keypoints = 0;
   size_t correspondences = 0, groups = 0, hypotheses = 0;
+  /// Wall-clock seconds: surface + normals + keypoints, SHOT, matching, grouping + RANSAC, refine + verify.
+  double seconds_prepare = 0, seconds_shot = 0, seconds_match = 0, seconds_group = 0, seconds_refine = 0;
 };
 
 /// Settings scaled to a scene resolution (voxel size of a map, or point spacing of a cloud) [m]: keypoints every
