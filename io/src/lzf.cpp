@@ -29,7 +29,12 @@ bool LzfDecompress(const char* in, size_t size, char* out, size_t expected_size,
       if (distance > op) return error = "back reference before start of data", false;
       if (op + length > expected_size) return error = "decompressed data longer than declared", false;
       size_t ref = op - distance;
-      for (size_t i = 0; i < length; ++i) out[op++] = out[ref++];  // byte-wise: overlapping copies repeat
+      if (distance >= length) {
+        std::memcpy(out + op, out + ref, length);  // source and destination do not overlap
+        op += length;
+      } else {
+        for (size_t i = 0; i < length; ++i) out[op++] = out[ref++];  // byte-wise: overlapping copies repeat
+      }
     }
   }
   if (op != expected_size)
