@@ -1,5 +1,5 @@
 // PCD / PLY readers on the real datasets (counts and values checked against an independent Python decoder of the
-// same files, see the report) and on synthetic files, plus round trips and malformed input.
+// same files: tools/pcd_oracle.py) and on synthetic files, plus round trips and malformed input.
 #include <voxfuse/io/point_cloud_io.hpp>
 
 #include "io_test_util.hpp"
