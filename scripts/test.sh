@@ -3,6 +3,8 @@
 # does find_package(voxfuse) against an install prefix.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Tests run side by side (ctest -j); idle OpenMP threads must sleep, not spin, or they starve each other.
+export OMP_WAIT_POLICY=PASSIVE
 bash scripts/install_deps.sh
 jobs=$(nproc)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release

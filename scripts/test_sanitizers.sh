@@ -2,6 +2,8 @@
 # The test suite again under AddressSanitizer and UndefinedBehaviorSanitizer (cases labelled "slow" skipped).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Tests run side by side (ctest -j); idle OpenMP threads must sleep, not spin, or they starve each other.
+export OMP_WAIT_POLICY=PASSIVE
 bash scripts/install_deps.sh
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXFUSE_SANITIZE=address,undefined \
   -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration;dem"
