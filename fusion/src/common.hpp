@@ -86,13 +86,17 @@ inline void UpdateVoxel(const LeafView& leaf, openvdb::Index offset, float sdf, 
   const float d_old = observed ? leaf.tsdf[offset] : 0.0f;
   leaf.tsdf[offset] = (d_old * w_old + sdf * w) / w_sum;
   leaf.weight[offset] = std::min(w_sum, max_weight);
-  leaf.tsdf_mask->setOn(offset);
-  leaf.weight_mask->setOn(offset);
+  leaf.tsdf_mask->setOn(offset);  // the weight and colour masks are synchronised once per leaf: SyncMasks()
   if (leaf.color && rgb) {
     const openvdb::Vec3f c_old = observed ? leaf.color[offset] : openvdb::Vec3f(0.0f);
     leaf.color[offset] = (c_old * w_old + openvdb::Vec3f(rgb[0], rgb[1], rgb[2]) * w) / w_sum;
-    leaf.color_mask->setOn(offset);
   }
+}
+
+/// Gives the weight (and colour) leaf the TSDF leaf's topology after a batch of UpdateVoxel calls.
+inline void SyncMasks(const LeafView& leaf) {
+  *leaf.weight_mask = *leaf.tsdf_mask;
+  if (leaf.color_mask) *leaf.color_mask = *leaf.tsdf_mask;
 }
 
 }  // namespace voxfuse::fusion_detail

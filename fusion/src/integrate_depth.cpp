@@ -74,6 +74,7 @@ struct DepthKernel {
         }
       }
     }
+    if (have_leaf) fusion_detail::SyncMasks(view);
     return updates;
   }
 };

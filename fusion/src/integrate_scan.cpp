@@ -148,6 +148,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       };
       fusion_detail::WalkCells<float>(q0, dq, ta, tb, 1.0f, visit);
     }
+    if (have_leaf) fusion_detail::SyncMasks(view);
     updates += leaf_updates;
     touched += leaf_updates > 0 ? 1 : 0;
   }
