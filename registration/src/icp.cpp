@@ -5,6 +5,7 @@
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #ifdef _OPENMP
@@ -93,19 +94,23 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
     if (kernel.scale_m <= 0.0) kernel.scale_m = distance;
     // Coarse stages only need to bring the next stage into its basin: their thresholds grow with the distance.
     const double relax = distance / final_distance;
+    // ... and use every stride-th source point (coarse-to-fine over points too); the last stages use all.
+    const size_t stride = static_cast<size_t>(std::clamp(static_cast<int>(0.5 * relax), 1, 8));
+    const size_t count = (src.size() + stride - 1) / stride;
+    matches.assign(count, -1);
     converged = false;
     for (int it = 0; it < config.max_iterations; ++it) {
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256) if (threads > 1)
 #endif
-      for (long i = 0; i < static_cast<long>(src.size()); ++i)
-        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i)], distance).first;
+      for (long i = 0; i < static_cast<long>(count); ++i)
+        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i) * stride], distance).first;
       prepare(matches);
       last = BuildLinearSystem(
-          src.size(), config.num_threads, [] { return 0; },
+          count, config.num_threads, [] { return 0; },
           [&](int, size_t i, LinearSystem& system) {
             if (matches[i] < 0) return;
-            if (add_pair(T * src[i], matches[i], kernel, system)) ++system.points;
+            if (add_pair(T * src[i * stride], matches[i], kernel, system)) ++system.points;
           });
       ++result.iterations;
       if (last.points < 6) break;

@@ -9,7 +9,8 @@ namespace voxfuse {
 
 struct IcpConfig {
   /// Correspondences farther apart than this are dropped [m]. ICP starts here and, each time it converges,
-  /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance).
+  /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance). A stage at distance
+  /// d uses every clamp(d / (2 final), 1, 8)-th source point and convergence thresholds scaled by d / final.
   double max_correspondence_distance_m = 0.5;
   double final_correspondence_distance_m = 0.0;  ///< 0 = same as max (a single stage) [m]
   int max_iterations = 50;                        ///< Gauss-Newton steps per stage
