@@ -209,6 +209,24 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   st.seconds_group = Seconds(clock);
   if (stats) *stats = st;
 
+  // Cloud scenes: ICP sees only the scene points within reach of the placed model (its bounding sphere plus
+  // the correspondence distance), so each refinement costs O(model) rather than O(scene).
+  Eigen::Vector3d model_centre = Eigen::Vector3d::Zero();
+  for (const auto& p : model_cloud.points) model_centre += p;
+  model_centre /= static_cast<double>(model_cloud.size());
+  double model_radius = 0.0;
+  for (const auto& p : model_cloud.points) model_radius = std::max(model_radius, (p - model_centre).norm());
+  auto scene_near = [&](const Pose& T) {
+    PointCloud local;
+    const double reach = model_radius + std::max(config.icp_refinement.max_correspondence_distance_m,
+                                                 config.icp_refinement.final_correspondence_distance_m);
+    for (int i : scene_tree.RadiusSearch(T * model_centre, reach)) {
+      local.points.push_back(surface.points[i]);
+      local.normals.push_back(surface.normals[i]);
+    }
+    return local;
+  };
+
   DetectionScene scored{scene.volume, {}};
   std::vector<Instance> instances;
   for (const auto& h : hyps) {
@@ -219,7 +237,8 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
                                      WithThreads(config.sdf_refinement, threads));
         if (r.points_used > 0) T = r.T_target_source;
       } else {
-        const auto r = IcpPointToPlane(model_cloud, surface, T, WithThreads(config.icp_refinement, threads));
+        const PointCloud local = scene_near(T);
+        const auto r = IcpPointToPlane(model_cloud, local, T, WithThreads(config.icp_refinement, threads));
         if (r.points_used > 0) T = r.T_target_source;
       }
     }

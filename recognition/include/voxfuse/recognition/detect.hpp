@@ -58,10 +58,11 @@ struct DetectConfig {
   GroupingConfig grouping;    ///< consensus epsilon [m] and minimum group size
   RansacConfig ransac;        ///< per-group RANSAC (inlier threshold [m], iterations, seed)
   /// Refine at most this many hypotheses (largest RANSAC inlier sets first); 0 = all.
-  size_t max_hypotheses = 32;
+  size_t max_hypotheses = 16;
   bool refine = true;                   ///< false: report the RANSAC poses as they are (still scored)
   SdfRegistrationConfig sdf_refinement; ///< volume scenes
-  IcpConfig icp_refinement{0.01, 0.005, 30};  ///< cloud scenes (start / final correspondence distance [m])
+  /// Cloud scenes: start / final correspondence distance [m], iterations, kernel, source (model) voxel [m].
+  IcpConfig icp_refinement{0.01, 0.005, 20, RobustKernel{RobustKernelType::kTukey, 0.0}, 0.004};
   VerificationConfig verification;
   std::optional<Roi> roi;               ///< keep only scene points inside this region
   /// Instances whose refined poses differ by less than both of these are one instance (the better is kept).
