@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # Builds (if needed) and runs every bench_* binary, then prints one table per binary with the ratio of each
 # voxfuse row to the matching peer row (same arguments).
-#   bench/run.sh [BUILD_DIR]   (default: build-bench beside the source tree; VOXFUSE_BENCH_FILTER=regex)
+#   bench/run.sh [BUILD_DIR]   (default: build-bench beside the source tree)
+# Environment: VOXFUSE_BENCH_ONLY=regex picks binaries by name (default all bench_*),
+#              VOXFUSE_BENCH_FILTER=regex is passed to --benchmark_filter.
 set -euo pipefail
 src="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$src/../build-bench}"
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
   cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DVOXFUSE_BUILD_BENCHMARKS=ON -DVOXFUSE_BUILD_TESTS=OFF
 fi
-targets=$(cmake --build "$build" --target help | sed -n 's/^\.\.\. \(bench_[A-Za-z0-9_]*\).*/\1/p')
+only="${VOXFUSE_BENCH_ONLY:-.}"
+targets=$(cmake --build "$build" --target help | sed -n 's/^\.\.\. \(bench_[A-Za-z0-9_]*\).*/\1/p' | grep -E "$only" || true)
 [[ -n "$targets" ]] && cmake --build "$build" -j"$(nproc)" --target $targets
-mapfile -t bins < <(find "$build" -type f -perm -u+x -name 'bench_*' | sort)
+mapfile -t bins < <(find "$build" -type f -perm -u+x -name 'bench_*' | sort | grep -E "/bench_[^/]*$" | grep -E "$only")
 [[ ${#bins[@]} -gt 0 ]] || { echo "no bench_* binaries under $build" >&2; exit 1; }
 for bin in "${bins[@]}"; do
   json="$(mktemp)"
