@@ -10,6 +10,8 @@
 #include <voxfuse/recognition/part_model.hpp>
 
 #include <benchmark/benchmark.h>
+#include <pcl/common/io.h>
+#include <pcl/console/print.h>
 #include <pcl/correspondence.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/features/shot_omp.h>
@@ -69,6 +71,7 @@ void BM_Pcl_CorrespondenceGrouping(benchmark::State& state) {
   for (const auto& p : scene_raw->points)  // the same finite points voxfuse reads
     if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) scene->push_back(p);
   const int threads = static_cast<int>(state.range(0));
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);  // SHOT warns per keypoint about NaN normals
   size_t instances = 0;
   for (auto _ : state) {
     auto normals_of = [&](const Cloud::Ptr& cloud) {
