@@ -8,6 +8,7 @@
 #include <voxfuse/io/point_cloud_io.hpp>
 #include <voxfuse/io/trajectory_io.hpp>
 #include <voxfuse/io/vdb_io.hpp>
+#include <voxfuse/recognition/global_registration.hpp>
 #include <voxfuse/registration/icp.hpp>
 #include <voxfuse/registration/register_to_sdf.hpp>
 
@@ -37,13 +38,16 @@ Volume TargetVolume(const std::filesystem::path& file, double voxel, double trun
 
 int Run(const std::vector<std::string>& raw) {
   Args args(
-      "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf] [--max-dist M]\n"
-      "                 [--final-dist M] [--source-voxel M] [--voxel M --trunc M] [--threads N] [--json]",
+      "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
+      "                 [--resolution M] [--seed S] [--final-dist M] [--source-voxel M] [--voxel M --trunc M] [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
-       {"method", "point (point-to-point ICP), plane (point-to-plane ICP) or sdf (point-to-SDF)", true, false,
-        "plane"},
+       {"method", "point (point-to-point ICP), plane (point-to-plane ICP), sdf (point-to-SDF) or global "
+        "(keypoints + SHOT + RANSAC, then ICP: needs no initial pose)", true, false, "plane"},
+       {"resolution", "global: working resolution [m]; radii scale with it (bunny 0.002, rooms 0.025)", true, false,
+        "0.01"},
+       {"seed", "global: RANSAC seed", true, false, "0"},
        {"max-dist", "ICP: first correspondence distance [m]", true, false, "0.5"},
        {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = max-dist)", true, false,
         "0.05"},
@@ -67,8 +71,8 @@ int Run(const std::vector<std::string>& raw) {
     return 0;
   }
   const std::string method = args.Get("method");
-  if (method != "point" && method != "plane" && method != "sdf")
-    throw UsageError("--method must be point, plane or sdf");
+  if (method != "point" && method != "plane" && method != "sdf" && method != "global")
+    throw UsageError("--method must be point, plane, sdf or global");
   const long threads = args.GetInt("threads"), iterations = args.GetInt("iterations");
   if (threads < 0) throw UsageError("--threads must be >= 0");
   if (iterations < 1) throw UsageError("--iterations must be >= 1");
@@ -77,7 +81,17 @@ int Run(const std::vector<std::string>& raw) {
 
   const auto start = std::chrono::steady_clock::now();
   RegistrationResult result;
-  if (method == "sdf") {
+  if (method == "global") {
+    const PointCloud target = io::ReadPointCloud(args.Get("target"));
+    recognition::GlobalRegistrationConfig c =
+        recognition::GlobalRegistrationConfigForResolution(args.GetPositive("resolution"));
+    const long seed = args.GetInt("seed");
+    if (seed < 0) throw UsageError("--seed must be >= 0");
+    c.ransac.seed = static_cast<std::uint64_t>(seed);
+    c.num_threads = static_cast<int>(threads);
+    result = recognition::GlobalRegistration(Transformed(source, T_init), target, c);
+    result.T_target_source = result.T_target_source * T_init;
+  } else if (method == "sdf") {
     const Volume volume =
         TargetVolume(args.Get("target"), args.GetPositive("voxel"), args.GetPositive("trunc"), static_cast<int>(threads));
     SdfRegistrationConfig c;

@@ -108,4 +108,18 @@ RegistrationResult GlobalRegistration(const PointCloud& source_in, const PointCl
   return icp;
 }
 
+GlobalRegistrationConfig GlobalRegistrationConfigForResolution(double resolution_m) {
+  Require(std::isfinite(resolution_m) && resolution_m > 0, "GlobalRegistrationConfigForResolution: resolution must be positive");
+  GlobalRegistrationConfig c;
+  c.voxel_m = resolution_m;
+  c.normals.radius_m = 2.5 * resolution_m;
+  c.keypoints.uniform.voxel_size_m = 2.5 * resolution_m;
+  c.shot.support_radius_m = 12.0 * resolution_m;
+  c.ransac.inlier_threshold_m = 2.0 * resolution_m;
+  c.ransac.max_iterations = 30000;
+  c.icp.max_correspondence_distance_m = 5.0 * resolution_m;
+  c.icp.final_correspondence_distance_m = resolution_m;
+  return c;
+}
+
 }  // namespace voxfuse::recognition

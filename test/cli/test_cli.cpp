@@ -111,3 +111,26 @@ TEST(Cli, SimulateWritesAReadableLogWithGroundTruth) {
 }
 
 }  // namespace
+
+namespace {
+
+// bun.conf (see stanford_bunny_scans/SOURCE.md): bun045's translation in the frame of bun000 (the identity).
+TEST(Cli, RegisterGlobalAlignsBunnyScansWithoutAnInitialPose) {
+  VOXFUSE_REQUIRE_DATA("stanford_bunny_scans/bun045.ply");
+  const auto dir = voxfuse::test::DataPath("stanford_bunny_scans");
+  const RunResult r = RunCli("register --method global --resolution 0.002 --json --source " + (dir / "bun045.ply").string() +
+                             " --target " + (dir / "bun000.ply").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::smatch m;
+  const std::string number = "(-?[0-9.eE+-]+)";
+  ASSERT_TRUE(std::regex_search(r.output, m, std::regex("\"T_target_source\": \\[\\[[^,]+, [^,]+, [^,]+, " + number +
+                                                        "\\], \\[[^,]+, [^,]+, [^,]+, " + number +
+                                                        "\\], \\[[^,]+, [^,]+, [^,]+, " + number + "\\]")))
+      << r.output;
+  // Global registration refined by ICP lands within 2 mm of the scanner's alignment (the bar).
+  EXPECT_NEAR(std::stod(m[1]), -0.0520211, 0.002);
+  EXPECT_NEAR(std::stod(m[2]), -0.000383981, 0.002);
+  EXPECT_NEAR(std::stod(m[3]), -0.0109223, 0.002);
+}
+
+}  // namespace

@@ -43,3 +43,12 @@ RegistrationResult GlobalRegistration(const PointCloud& source, const PointCloud
                                       const GlobalRegistrationConfig& config = {});
 
 }  // namespace voxfuse::recognition
+
+namespace voxfuse::recognition {
+
+/// Settings scaled to a working resolution r [m] (the downsampling voxel): normals over 2.5 r, uniform keypoints
+/// every 2.5 r, SHOT support 12 r, RANSAC inlier threshold 2 r, ICP from 5 r down to r. The same ratios as the
+/// tuned bunny (r = 2 mm) and 3DMatch kitchen (r = 2.5 cm) settings in test/recognition.
+GlobalRegistrationConfig GlobalRegistrationConfigForResolution(double resolution_m);
+
+}  // namespace voxfuse::recognition
