@@ -73,35 +73,49 @@ int KdTree::Build(int begin, int end, int leaf_size) {
   return id;
 }
 
+template <typename Visit>
+void KdTree::Search(const Eigen::Vector3d& q, double& bound_sq, Visit&& visit) const {
+  if (nodes_.empty()) return;
+  // Explicit stack of (node, squared distance from q to the node's half-space bound); depth <= log2(n) + 1.
+  struct Entry {
+    int node;
+    double plane_sq_dist;
+  };
+  Entry stack[128];
+  int top = 0;
+  stack[top++] = {0, 0.0};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.plane_sq_dist > bound_sq) continue;  // ties (==) still visited so the lowest index wins
+    const Node& node = nodes_[e.node];
+    if (node.left < 0) {
+      for (int i = node.begin; i < node.end; ++i) {
+        const double d2 = (tree_points_[i] - q).squaredNorm();
+        if (d2 <= bound_sq) visit(original_index_[i], d2);
+      }
+      continue;
+    }
+    // Left holds coordinates <= split, right >= split: the far side is at least |diff| away.
+    const double diff = q[node.split_dim] - node.split_value;
+    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
+    if (diff < 0.0) {
+      stack[top++] = {node.right, far_sq};
+      stack[top++] = {node.left, e.plane_sq_dist};
+    } else {
+      stack[top++] = {node.left, far_sq};
+      stack[top++] = {node.right, e.plane_sq_dist};
+    }
+  }
+}
+
 void KdTree::RadiusSearch(const Eigen::Vector3d& q, double radius_m, std::vector<int>& indices,
                           std::vector<double>& sq_dists_m2) const {
   indices.clear();
   sq_dists_m2.clear();
-  if (nodes_.empty() || !(radius_m >= 0.0) || !q.allFinite()) return;
-  const double r2 = radius_m * radius_m;
+  if (!(radius_m >= 0.0) || !q.allFinite()) return;
+  double r2 = radius_m * radius_m;
   std::vector<Candidate> found;
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (node.left < 0) {
-      for (int i = node.begin; i < node.end; ++i) {
-        const double d2 = (tree_points_[i] - q).squaredNorm();
-        if (d2 <= r2) found.push_back({d2, original_index_[i]});
-      }
-      continue;
-    }
-    const double diff = q[node.split_dim] - node.split_value;
-    // Left holds coordinates <= split, right >= split: the far side is needed only within the radius.
-    if (diff < 0.0) {
-      if (diff * diff <= r2) stack[top++] = node.right;
-      stack[top++] = node.left;
-    } else {
-      if (diff * diff <= r2) stack[top++] = node.left;
-      stack[top++] = node.right;
-    }
-  }
+  Search(q, r2, [&](int index, double d2) { found.push_back({d2, index}); });
   std::sort(found.begin(), found.end(), [](const Candidate& a, const Candidate& b) { return a.index < b.index; });
   indices.resize(found.size());
   sq_dists_m2.resize(found.size());
@@ -118,51 +132,29 @@ std::vector<int> KdTree::RadiusSearch(const Eigen::Vector3d& q, double radius_m)
   return indices;
 }
 
-void KdTree::Knn(const Eigen::Vector3d& q, int k, std::vector<int>& indices, std::vector<double>& sq_dists_m2) const {
+void KdTree::Knn(const Eigen::Vector3d& q, int k, double max_distance_m, std::vector<int>& indices,
+                 std::vector<double>& sq_dists_m2) const {
   indices.clear();
   sq_dists_m2.clear();
-  if (nodes_.empty() || k <= 0 || !q.allFinite()) return;
-  k = std::min<int>(k, static_cast<int>(tree_points_.size()));
+  if (nodes_.empty() || k <= 0 || !(max_distance_m >= 0.0) || !q.allFinite()) return;
+  const size_t kk = static_cast<size_t>(std::min<int>(k, static_cast<int>(tree_points_.size())));
   std::vector<Candidate> heap;  // max-heap on (sq_dist, index): heap.front() is the worst kept candidate
-  heap.reserve(k + 1);
-  auto worst = [&]() { return heap.size() < static_cast<size_t>(k) ? std::numeric_limits<double>::infinity()
-                                                                   : heap.front().sq_dist; };
-  // Depth-first, nearer child first; a far child is pruned by its split-plane distance.
-  struct Entry {
-    int node;
-    double plane_sq_dist;
-  };
-  Entry stack[128];
-  int top = 0;
-  stack[top++] = {0, 0.0};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    if (e.plane_sq_dist > worst()) continue;  // ties (==) still visited so the lowest index wins
-    const Node& node = nodes_[e.node];
-    if (node.left < 0) {
-      for (int i = node.begin; i < node.end; ++i) {
-        const Candidate c{(tree_points_[i] - q).squaredNorm(), original_index_[i]};
-        if (heap.size() < static_cast<size_t>(k)) {
-          heap.push_back(c);
-          std::push_heap(heap.begin(), heap.end());
-        } else if (c < heap.front()) {
-          std::pop_heap(heap.begin(), heap.end());
-          heap.back() = c;
-          std::push_heap(heap.begin(), heap.end());
-        }
-      }
-      continue;
-    }
-    const double diff = q[node.split_dim] - node.split_value;
-    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
-    if (diff < 0.0) {
-      stack[top++] = {node.right, far_sq};
-      stack[top++] = {node.left, e.plane_sq_dist};
+  heap.reserve(kk + 1);
+  double bound_sq = max_distance_m * max_distance_m;  // infinity stays infinity (unbounded Knn)
+  Search(q, bound_sq, [&](int index, double d2) {
+    const Candidate c{d2, index};
+    if (heap.size() < kk) {
+      heap.push_back(c);
+      std::push_heap(heap.begin(), heap.end());
+    } else if (c < heap.front()) {
+      std::pop_heap(heap.begin(), heap.end());
+      heap.back() = c;
+      std::push_heap(heap.begin(), heap.end());
     } else {
-      stack[top++] = {node.left, far_sq};
-      stack[top++] = {node.right, e.plane_sq_dist};
+      return;
     }
-  }
+    if (heap.size() == kk) bound_sq = heap.front().sq_dist;  // <= the initial bound: only visited d2 <= bound
+  });
   std::sort_heap(heap.begin(), heap.end());
   indices.resize(heap.size());
   sq_dists_m2.resize(heap.size());
@@ -172,6 +164,10 @@ void KdTree::Knn(const Eigen::Vector3d& q, int k, std::vector<int>& indices, std
   }
 }
 
+void KdTree::Knn(const Eigen::Vector3d& q, int k, std::vector<int>& indices, std::vector<double>& sq_dists_m2) const {
+  Knn(q, k, std::numeric_limits<double>::infinity(), indices, sq_dists_m2);
+}
+
 std::vector<int> KdTree::Knn(const Eigen::Vector3d& q, int k) const {
   std::vector<int> indices;
   std::vector<double> sq_dists;
@@ -179,42 +175,24 @@ std::vector<int> KdTree::Knn(const Eigen::Vector3d& q, int k) const {
   return indices;
 }
 
-int KdTree::Nearest(const Eigen::Vector3d& q, double* sq_dist_m2) const {
-  if (nodes_.empty() || !q.allFinite()) {
-    if (sq_dist_m2) *sq_dist_m2 = std::numeric_limits<double>::infinity();
-    return -1;
-  }
+int KdTree::Nearest(const Eigen::Vector3d& q, double max_distance_m, double* sq_dist_m2) const {
   Candidate best{std::numeric_limits<double>::infinity(), -1};
-  struct Entry {
-    int node;
-    double plane_sq_dist;
-  };
-  Entry stack[128];
-  int top = 0;
-  stack[top++] = {0, 0.0};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    if (e.plane_sq_dist > best.sq_dist) continue;
-    const Node& node = nodes_[e.node];
-    if (node.left < 0) {
-      for (int i = node.begin; i < node.end; ++i) {
-        const Candidate c{(tree_points_[i] - q).squaredNorm(), original_index_[i]};
-        if (c < best) best = c;
+  if (max_distance_m >= 0.0 && q.allFinite()) {
+    double bound_sq = max_distance_m * max_distance_m;
+    Search(q, bound_sq, [&](int index, double d2) {
+      const Candidate c{d2, index};
+      if (best.index < 0 || c < best) {
+        best = c;
+        bound_sq = d2;
       }
-      continue;
-    }
-    const double diff = q[node.split_dim] - node.split_value;
-    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
-    if (diff < 0.0) {
-      stack[top++] = {node.right, far_sq};
-      stack[top++] = {node.left, e.plane_sq_dist};
-    } else {
-      stack[top++] = {node.left, far_sq};
-      stack[top++] = {node.right, e.plane_sq_dist};
-    }
+    });
   }
   if (sq_dist_m2) *sq_dist_m2 = best.sq_dist;
   return best.index;
+}
+
+int KdTree::Nearest(const Eigen::Vector3d& q, double* sq_dist_m2) const {
+  return Nearest(q, std::numeric_limits<double>::infinity(), sq_dist_m2);
 }
 
 }  // namespace voxfuse

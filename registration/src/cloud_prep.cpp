@@ -1,7 +1,7 @@
 #include <voxfuse/registration/cloud_prep.hpp>
 
 #include <voxfuse/core/error.hpp>
-#include <voxfuse/registration/cloud_kdtree.hpp>
+#include <voxfuse/core/kdtree.hpp>
 
 #include <Eigen/Eigenvalues>
 
@@ -54,15 +54,18 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
   return out;
 }
 
-Eigen::Vector3d PcaNormal(const CloudKdTree& tree, const Eigen::Vector3d& p, int k, double radius_m) {
-  const auto neighbours = tree.KNearest(p, k, radius_m);
+Eigen::Vector3d PcaNormal(const KdTree& tree, const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& p,
+                          int k, double radius_m) {
+  std::vector<int> neighbours;
+  std::vector<double> sq_dists;
+  tree.Knn(p, k, radius_m, neighbours, sq_dists);
   if (neighbours.size() < 3) return Eigen::Vector3d::Zero();
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& [j, d2] : neighbours) mean += tree.point(j);
+  for (int j : neighbours) mean += points[static_cast<size_t>(j)];
   mean /= static_cast<double>(neighbours.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& [j, d2] : neighbours) {
-    const Eigen::Vector3d d = tree.point(j) - mean;
+  for (int j : neighbours) {
+    const Eigen::Vector3d d = points[static_cast<size_t>(j)] - mean;
     cov.noalias() += d * d.transpose();
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
@@ -75,7 +78,7 @@ Eigen::Vector3d PcaNormal(const CloudKdTree& tree, const Eigen::Vector3d& p, int
 std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
                                                          const RegistrationNormalsConfig& config) {
   Require(config.k_neighbors >= 3, "RegistrationNormalsConfig.k_neighbors must be at least 3");
-  const CloudKdTree tree(cloud.points);
+  const KdTree tree(cloud.points);
   const Eigen::Vector3d viewpoint =
       cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> normals(cloud.size(), Eigen::Vector3d::Zero());
@@ -85,7 +88,7 @@ std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud
 #endif
   for (long i = 0; i < static_cast<long>(cloud.size()); ++i) {
     const Eigen::Vector3d& p = cloud.points[static_cast<size_t>(i)];
-    Eigen::Vector3d n = PcaNormal(tree, p, config.k_neighbors, config.max_radius_m);
+    Eigen::Vector3d n = PcaNormal(tree, cloud.points, p, config.k_neighbors, config.max_radius_m);
     if (n.squaredNorm() == 0.0) continue;
     if (n.dot(viewpoint - p) < 0.0) n = -n;
     normals[static_cast<size_t>(i)] = n;

@@ -1,7 +1,7 @@
 #include <voxfuse/registration/icp.hpp>
 
 #include <voxfuse/core/error.hpp>
-#include <voxfuse/registration/cloud_kdtree.hpp>
+#include <voxfuse/core/kdtree.hpp>
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
@@ -32,7 +32,7 @@ void Validate(const IcpConfig& c) {
 /// neighbourhood, so computing only the matched ones gives the same result as computing all of them).
 class LazyNormals {
  public:
-  LazyNormals(const PointCloud& target, const CloudKdTree& tree, const IcpConfig& config)
+  LazyNormals(const PointCloud& target, const KdTree& tree, const IcpConfig& config)
       : target_(target), tree_(tree), config_(config) {
     if (target.HasNormals()) return;
     normals_.assign(target.size(), Eigen::Vector3d::Zero());
@@ -54,7 +54,7 @@ class LazyNormals {
 #endif
     for (long t = 0; t < static_cast<long>(todo.size()); ++t) {
       const size_t j = static_cast<size_t>(todo[static_cast<size_t>(t)]);
-      normals_[j] = PcaNormal(tree_, target_.points[j], config_.normal_k_neighbors, radius);
+      normals_[j] = PcaNormal(tree_, target_.points, target_.points[j], config_.normal_k_neighbors, radius);
     }
   }
   const Eigen::Vector3d& operator[](int j) const {
@@ -63,7 +63,7 @@ class LazyNormals {
 
  private:
   const PointCloud& target_;
-  const CloudKdTree& tree_;
+  const KdTree& tree_;
   const IcpConfig& config_;
   std::vector<Eigen::Vector3d> normals_;
   std::vector<char> done_;
@@ -72,7 +72,7 @@ class LazyNormals {
 /// Shared ICP driver: nearest neighbours in parallel, then `prepare(matches)`, then the linear system where
 /// `add_pair(q, target_index, kernel, system)` adds the rows of one correspondence.
 template <typename Prepare, typename AddPair>
-RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, const CloudKdTree& tree,
+RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, const KdTree& tree,
                           const Pose& T_init, const IcpConfig& config, Prepare&& prepare, AddPair&& add_pair) {
   RegistrationResult result;
   result.T_target_source = T_init;
@@ -104,7 +104,7 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256) if (threads > 1)
 #endif
       for (long i = 0; i < static_cast<long>(count); ++i)
-        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i) * stride], distance).first;
+        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i) * stride], distance, nullptr);
       prepare(matches);
       last = BuildLinearSystem(
           count, config.num_threads, [] { return 0; },
@@ -141,7 +141,7 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
 RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
-  const CloudKdTree tree(target.points);
+  const KdTree tree(target.points);
   return RunIcp(source, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
                 [&](const Eigen::Vector3d& q, int j, const RobustKernel& kernel, LinearSystem& system) {
                   const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
@@ -162,7 +162,7 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
-  const CloudKdTree tree(target.points);
+  const KdTree tree(target.points);
   LazyNormals normals(target, tree, config);
   return RunIcp(source, target, tree, T_target_source_init, config,
                 [&](const std::vector<int>& matches) { normals.Prepare(matches); },

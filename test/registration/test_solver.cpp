@@ -1,5 +1,4 @@
-// The shared Gauss-Newton pieces: SE(3) exponential, Jacobian rows, deterministic reduction, kd-tree.
-#include <voxfuse/registration/cloud_kdtree.hpp>
+// The shared Gauss-Newton pieces: SE(3) exponential, Jacobian rows, deterministic reduction, cloud preparation.
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
@@ -77,27 +76,6 @@ TEST(BuildLinearSystem, IsBitIdenticalForAnyThreadCount) {
   EXPECT_TRUE(a.H == b.H && a.H == c.H);
   EXPECT_TRUE(a.b == b.b && a.b == c.b);
   EXPECT_EQ(a.points, pts.size());
-}
-
-TEST(CloudKdTree, AgreesWithBruteForce) {
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<Eigen::Vector3d> pts(3000);
-  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
-  const CloudKdTree tree(pts);
-  for (int q = 0; q < 200; ++q) {
-    const Eigen::Vector3d query(u(rng), u(rng), u(rng));
-    std::vector<std::pair<double, int>> all;
-    for (size_t i = 0; i < pts.size(); ++i) all.push_back({(pts[i] - query).squaredNorm(), static_cast<int>(i)});
-    std::sort(all.begin(), all.end());
-    const auto [nn, d2] = tree.Nearest(query, 10.0);
-    EXPECT_EQ(nn, all[0].second);
-    const auto knn = tree.KNearest(query, 8, 10.0);
-    ASSERT_EQ(knn.size(), 8u);
-    for (int k = 0; k < 8; ++k) EXPECT_EQ(knn[static_cast<size_t>(k)].first, all[static_cast<size_t>(k)].second);
-    // The radius limit: nothing within a radius smaller than the nearest distance.
-    EXPECT_EQ(tree.Nearest(query, 0.999 * std::sqrt(all[0].first)).first, -1);
-  }
 }
 
 TEST(EstimateRegistrationNormals, RecoversAPlaneNormalFacingTheViewpoint) {

@@ -32,9 +32,18 @@ class KdTree {
   std::vector<int> Knn(const Eigen::Vector3d& q, int k) const;
   /// As above, also filling the squared distances [m^2]. Clears both outputs first.
   void Knn(const Eigen::Vector3d& q, int k, std::vector<int>& indices, std::vector<double>& sq_dists_m2) const;
+  /// Bounded k-nearest: the min(k, #within) nearest points p with |p - q| <= max_distance_m, sorted by ascending
+  /// distance (ties by index). The bound prunes the search, so it is much cheaper than Knn + filtering when the
+  /// bound is small. Clears both outputs first; a negative or NaN bound finds nothing.
+  void Knn(const Eigen::Vector3d& q, int k, double max_distance_m, std::vector<int>& indices,
+           std::vector<double>& sq_dists_m2) const;
 
   /// Index of the nearest point (lowest index among equidistant ones), or -1 when the tree is empty.
+  /// `sq_dist_m2` (optional) receives its squared distance [m^2], infinity when none.
   int Nearest(const Eigen::Vector3d& q, double* sq_dist_m2 = nullptr) const;
+  /// Bounded nearest: as above among the points with |p - q| <= max_distance_m only (-1 and infinity when none).
+  /// The bound prunes the search (this is the fast query for ICP correspondences).
+  int Nearest(const Eigen::Vector3d& q, double max_distance_m, double* sq_dist_m2) const;
 
  private:
   struct Node {
@@ -48,6 +57,11 @@ class KdTree {
   };
 
   int Build(int begin, int end, int leaf_size);
+  /// The one traversal behind every query: depth-first, nearer child first, a node skipped when the squared
+  /// distance from q to its half-space bound exceeds `bound_sq`. Calls visit(tree_index, d2) for each point with
+  /// d2 <= bound_sq; the visitor may shrink `bound_sq` (nearest / k-nearest) to prune the rest of the search.
+  template <typename Visit>
+  void Search(const Eigen::Vector3d& q, double& bound_sq, Visit&& visit) const;
 
   std::vector<Eigen::Vector3d> tree_points_;  ///< points in tree (leaf) order
   std::vector<int> original_index_;           ///< tree order -> index in the constructor's vector

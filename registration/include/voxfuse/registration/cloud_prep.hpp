@@ -1,8 +1,8 @@
 // Cloud preparation for ICP: voxel-grid downsampling and PCA normals oriented to the viewpoint.
 #pragma once
 
+#include <voxfuse/core/kdtree.hpp>
 #include <voxfuse/core/types.hpp>
-#include <voxfuse/registration/cloud_kdtree.hpp>
 
 namespace voxfuse {
 
@@ -23,7 +23,9 @@ struct RegistrationNormalsConfig {
 std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
                                                          const RegistrationNormalsConfig& config = {});
 
-/// Unoriented PCA normal at p from its k nearest points of `tree` within radius_m (zero with fewer than 3).
-Eigen::Vector3d PcaNormal(const CloudKdTree& tree, const Eigen::Vector3d& p, int k, double radius_m);
+/// Unoriented PCA normal at p from its k nearest points of `tree` (built over `points`) within radius_m (zero
+/// with fewer than 3).
+Eigen::Vector3d PcaNormal(const KdTree& tree, const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& p,
+                          int k, double radius_m);
 
 }  // namespace voxfuse
