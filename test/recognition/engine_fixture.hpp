@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 namespace voxfuse::test {
 
@@ -43,12 +44,28 @@ inline EngineCase FuseEngine(std::uint32_t seed, double voxel_m, int rows = 3, i
   return c;
 }
 
-/// The triplet model: an exact virtual scan of sim::MakeOilFilterTriplet from 14 directions, thinned to
-/// one point per `voxel_m` cell.
+/// Directions (part to camera) that see the triplet the way the engine's viewpoint grid does: from below and
+/// around, never from above (the plate's top face and the filters' upper ends are hidden under the block).
+inline std::vector<Eigen::Vector3d> TripletViewDirections() {
+  std::vector<Eigen::Vector3d> dirs;
+  for (int a = 0; a < 8; ++a) {
+    const double az = a * M_PI / 4.0;
+    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);   // 45 deg below
+    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);   // nearly level
+  }
+  dirs.emplace_back(0.0, 0.0, -1.0);
+  return dirs;
+}
+
+/// The triplet model: an exact virtual scan of sim::MakeOilFilterTriplet from TripletViewDirections(), thinned
+/// to one point per `voxel_m` cell. A full 14-direction scan also holds the plate's top face and the tops of
+/// the filters, which the fused scene never sees (measured, uniform keypoints, match 0.5, seed 1: 14
+/// directions put the best instance 0.99 m off; from below, 0.9 mm and 0.03 deg).
 inline PointCloud TripletModel(double voxel_m) {
   recognition::VirtualScanConfig vs;
   vs.camera.noise_sigma_at_1m_m = 0.0;
   vs.voxel_m = voxel_m;
+  vs.view_directions = TripletViewDirections();
   return recognition::VirtualScan(sim::MakeOilFilterTriplet(), vs);
 }
 
@@ -58,13 +75,7 @@ inline PointCloud TripletModel(double voxel_m) {
 /// with an exact scan.
 inline PointCloud TripletModelFused(double voxel_m, int threads = 0) {
   const sim::Scene part = sim::MakeOilFilterTriplet();
-  std::vector<Eigen::Vector3d> dirs;
-  for (int a = 0; a < 8; ++a) {
-    const double az = a * M_PI / 4.0;
-    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);   // 45 deg below
-    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);   // nearly level
-  }
-  dirs.emplace_back(0.0, 0.0, -1.0);
+  const std::vector<Eigen::Vector3d> dirs = TripletViewDirections();
   VolumeConfig vc;
   vc.voxel_size_m = voxel_m;
   vc.truncation_m = 4.0 * voxel_m;
@@ -84,7 +95,11 @@ inline PointCloud TripletModelFused(double voxel_m, int threads = 0) {
 
 /// Detection settings for the engine with the given keypoint detector.
 inline recognition::DetectConfig EngineDetectConfig(recognition::KeypointMethod method, double voxel_m) {
-  return recognition::DetectConfigForResolution(voxel_m, method);
+  auto c = recognition::DetectConfigForResolution(voxel_m, method);
+  // Fused 5 mm TSDF surface vs exact scan: PCL's 0.25 keeps too few true matches for a 5-member consistency
+  // group (measured, uniform, seed 1: 89 matches, 0 groups); 0.6 finds the triplet on seeds 1 and 2.
+  c.match.max_squared_distance = 0.6f;
+  return c;
 }
 
 struct PoseError {

@@ -10,20 +10,14 @@ namespace {
 
 constexpr double kVoxel = 0.005;
 
-class DetectEngine : public ::testing::TestWithParam<vr::KeypointMethod> {};
-
-// The bar: translation <= 1 cm and rotation <= 2 deg. Two seeds per detector keep this under ~2 min;
-// the full 4 x 10 table comes from bench/recognition/eval_detect_sim.
-// DISABLED: the bar is not met yet. On the fused 5 mm engine the scene's SHOT descriptors at the true part
-// surface differ from the model's by a mean squared distance of ~1.5 (unrelated unit vectors score ~2), so
-// no geometric-consistency group forms (eval_detect_sim: 0/1 for every detector). Run it with
-// --gtest_also_run_disabled_tests once the descriptor mismatch is fixed.
-TEST_P(DetectEngine, DISABLED_FindsTripletWithinOneCentimetreAndTwoDegrees) {
+// The bar: translation <= 1 cm and rotation <= 2 deg, on two seeds; the full 4 x 10 table comes from
+// bench/recognition/eval_detect_sim.
+void ExpectFindsTriplet(vr::KeypointMethod method) {
   const PointCloud model = test::TripletModel(kVoxel);
   for (std::uint32_t seed : {1u, 2u}) {
     const auto engine = test::FuseEngine(seed, kVoxel);
     const auto instances =
-        vr::DetectPart(vr::DetectionScene::FromVolume(*engine.volume), model, test::EngineDetectConfig(GetParam(), kVoxel));
+        vr::DetectPart(vr::DetectionScene::FromVolume(*engine.volume), model, test::EngineDetectConfig(method, kVoxel));
     ASSERT_FALSE(instances.empty()) << "seed " << seed;
     EXPECT_TRUE(instances.front().verified) << "seed " << seed;
     const auto err = test::ErrorOf(instances.front().T_scene_model, engine.T_world_part);
@@ -32,9 +26,20 @@ TEST_P(DetectEngine, DISABLED_FindsTripletWithinOneCentimetreAndTwoDegrees) {
   }
 }
 
+TEST(DetectEngineUniform, FindsTripletWithinOneCentimetreAndTwoDegrees) {
+  ExpectFindsTriplet(vr::KeypointMethod::kUniform);
+}
+
+class DetectEngine : public ::testing::TestWithParam<vr::KeypointMethod> {};
+
+// DISABLED: with the below-only model and match threshold 0.6 the sparse detectors give too few model
+// keypoints for a 5-member consistency group (seed 1: ISS 134 model / 1091 scene keypoints, Harris 61 / 755,
+// SIFT 95 / 410; 0 groups each). Run with --gtest_also_run_disabled_tests once their radii are retuned.
+TEST_P(DetectEngine, DISABLED_FindsTripletWithinOneCentimetreAndTwoDegrees) { ExpectFindsTriplet(GetParam()); }
+
 INSTANTIATE_TEST_SUITE_P(Keypoints, DetectEngine,
-                         ::testing::Values(vr::KeypointMethod::kUniform, vr::KeypointMethod::kIss,
-                                           vr::KeypointMethod::kHarris, vr::KeypointMethod::kSift),
+                         ::testing::Values(vr::KeypointMethod::kIss, vr::KeypointMethod::kHarris,
+                                           vr::KeypointMethod::kSift),
                          [](const auto& info) { return vr::ToString(info.param); });
 
 }  // namespace
