@@ -75,9 +75,10 @@ TEST_P(ScanSceneTest, MeshAccurateAndHitsCovered) {
   std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu hits\n", c.name, mesh.vertices.size(),
               mean_err, covered, truth.size());
   EXPECT_LE(mean_err, 0.3);  // issue's bar: mesh within 0.3 voxel of the true surface on average
-  // Issue's bar: 95% of the observed true surface within one voxel of the mesh. Met on the room; KNOWN GAP on
-  // the engine (93.6% measured, as for the depth camera), held at 0.92 to catch regressions.
-  EXPECT_GE(covered, c.engine ? 0.92 : 0.95);
+  // Issue's bar: 95% of the observed true surface within one voxel of the mesh (measured 99.3% room, 98.4-98.6%
+  // engine: voxels whose own bin misses take a beam crossing their cell, so silhouettes and the edges of the
+  // field of view stay observed).
+  EXPECT_GE(covered, 0.95);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ScanSceneTest,

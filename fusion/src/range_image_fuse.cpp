@@ -1,0 +1,198 @@
+#include "range_image_fuse.hpp"
+
+#include <voxfuse/core/error.hpp>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+
+#include "common.hpp"
+#include "leaf_index.hpp"
+
+namespace voxfuse::fusion_detail {
+namespace {
+
+/// How far off a bin's edge a voxel centre may take the bin when its own bin is empty: half a voxel diagonal.
+inline double LateralReach(double vs) { return 0.5 * std::sqrt(3.0) * vs; }
+
+inline int FloorDiv8(long long v) { return static_cast<int>(v >= 0 ? v / 8 : -((-v + 7) / 8)); }
+
+/// Per-thread list of leaf origins with a small cache that drops repeats of the last few leaves.
+class LeafMarker {
+ public:
+  explicit LeafMarker(std::vector<openvdb::Coord>& out) : out_(out) { recent_.fill(openvdb::Coord::max()); }
+  /// Every leaf whose voxel-centre box meets the world box [lo, hi].
+  void Box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double inv_vs) {
+    std::array<int, 3> l0, l1;
+    for (int k = 0; k < 3; ++k) {
+      l0[k] = FloorDiv8(static_cast<long long>(std::ceil(lo[k] * inv_vs - 1e-3)));
+      l1[k] = FloorDiv8(static_cast<long long>(std::floor(hi[k] * inv_vs + 1e-3)));
+    }
+    for (int i = l0[0]; i <= l1[0]; ++i)
+      for (int j = l0[1]; j <= l1[1]; ++j)
+        for (int k = l0[2]; k <= l1[2]; ++k) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
+  }
+
+ private:
+  void Push(const openvdb::Coord& c) {
+    for (const auto& r : recent_)
+      if (r == c) return;
+    recent_[next_++ % recent_.size()] = c;
+    out_.push_back(c);
+  }
+  std::vector<openvdb::Coord>& out_;
+  std::array<openvdb::Coord, 16> recent_;
+  size_t next_ = 0;
+};
+
+/// The leaves a bin's band (or carved segment) reaches, as boxes around chunks of the segment.
+std::vector<openvdb::Coord> MarkLeaves(const SphericalImage& img, const Pose& T_world_sensor, double vs,
+                                       double trunc, const SphericalFuseParams& p) {
+  const int threads = p.num_threads;
+  std::vector<std::vector<openvdb::Coord>> per_thread(static_cast<size_t>(threads));
+  const Eigen::Matrix3d R = T_world_sensor.linear();
+  const Eigen::Vector3d o = T_world_sensor.translation();
+  const double inv_vs = 1.0 / vs, chunk = 2.0 * kLeafDim * vs;
+  const double lateral = LateralReach(vs) * 1.01;  // voxels may take an adjacent bin within this distance
+#pragma omp parallel num_threads(threads)
+  {
+    LeafMarker marker(per_thread[static_cast<size_t>(omp_get_thread_num())]);
+#pragma omp for schedule(static)
+    for (int row = 0; row < img.rows; ++row) {
+      for (int col = 0; col < img.cols; ++col) {
+        const float range = img.range[static_cast<size_t>(row) * img.cols + col];
+        if (!(range > 0.0f)) continue;
+        double half = 0.0;
+        const Eigen::Vector3d d = R * img.BinCentre(row, col, &half);
+        const double cos_h = std::cos(std::min(half, 1.5)), sin_h = std::sin(std::min(half, 1.5));
+        const double t1 = range + trunc;
+        const double t0 = p.space_carving ? std::min<double>(p.min_range_m, range - trunc) : range - trunc;
+        for (double a = std::max(0.0, t0); a < t1; a += chunk) {
+          const double b = std::min(t1, a + chunk);
+          // Directions within `half` of d at ranges [a, b]: along d in [a cos, b], at most b sin off it.
+          const Eigen::Vector3d pa = o + d * (a * cos_h), pb = o + d * b;
+          const Eigen::Vector3d pad = Eigen::Vector3d::Constant(b * sin_h + lateral + 1e-4 * vs);
+          marker.Box(pa.cwiseMin(pb) - pad, pa.cwiseMax(pb) + pad, inv_vs);
+        }
+      }
+    }
+  }
+  size_t total = 0;
+  for (const auto& v : per_thread) total += v.size();
+  LeafIndex index(total / 4 + 64);
+  for (const auto& v : per_thread)
+    for (const auto& c : v) index.Insert(c);
+  return index.TakeOrigins();
+}
+
+/// Everything the per-leaf kernel needs, in float.
+struct Kernel {
+  const SphericalImage* img = nullptr;
+  Eigen::Matrix3d R_sw;
+  Eigen::Vector3d t_sw;
+  Eigen::Matrix3f R_sw_vs;
+  double vs = 0;
+  float trunc = 0, min_range = 0, max_weight = 0, reach2 = 0, lateral = 0;
+  Weighting weighting = Weighting::kConstant;
+  bool carving = false;
+
+  size_t Run(LeafBatch& batch, size_t i) const {
+    const openvdb::Coord& o = batch.origin(i);
+    const Eigen::Vector3f base = (R_sw * (Eigen::Vector3d(o.x(), o.y(), o.z()) * vs) + t_sw).cast<float>();
+    const Eigen::Vector3f ax = R_sw_vs.col(0), ay = R_sw_vs.col(1), az = R_sw_vs.col(2);
+    const float* range = img->range.data();
+    const bool color = !img->rgb.empty();
+    LeafView view;
+    bool have_leaf = false;
+    size_t updates = 0;
+    for (int x = 0; x < kLeafDim; ++x) {
+      for (int y = 0; y < kLeafDim; ++y) {
+        Eigen::Vector3f p = base + static_cast<float>(x) * ax + static_cast<float>(y) * ay;
+        const openvdb::Index row = static_cast<openvdb::Index>((x << 6) | (y << 3));
+        for (int z = 0; z < kLeafDim; ++z, p += az) {
+          const float r2 = p.squaredNorm();
+          if (!(r2 <= reach2 && r2 > 0.0f)) continue;
+          const float r = std::sqrt(r2);
+          const float reach = lateral / r;
+          const SphericalImage::Projection pr = img->Project(p.x(), p.y(), p.z(), r, reach);
+          if (pr.row < 0) continue;
+          // The voxel's own bin when its return puts the voxel in the band; else the nearest adjacent bin
+          // (edge within half a voxel diagonal) that does: the rays crossing the voxel's cell. Otherwise free
+          // space by its own bin (carved) or occluded / unobserved (left alone).
+          long long bin = static_cast<long long>(pr.row) * img->cols + pr.col;
+          float measured = range[bin];
+          float sdf = measured - r;
+          if (!(measured > 0.0f && std::abs(sdf) <= trunc)) {
+            const long long nb = img->NearestInBand(pr, reach, r, trunc);
+            if (nb >= 0) {
+              bin = nb, measured = range[bin], sdf = measured - r;
+            } else {
+              if (!(measured > 0.0f) || pr.outside > 0.0f || sdf < -trunc) continue;
+              if (!carving || r < min_range) continue;
+              sdf = trunc;
+            }
+          }
+          const float w = SampleWeight(weighting, sdf, trunc);
+          if (w <= 0.0f) continue;
+          if (!have_leaf) view = MakeView(batch.Acquire(i)), have_leaf = true;
+          UpdateVoxel(view, row | static_cast<openvdb::Index>(z), sdf, w, max_weight,
+                      color ? img->rgb[static_cast<size_t>(bin)].data() : nullptr);
+          ++updates;
+        }
+      }
+    }
+    if (have_leaf) SyncMasks(view);
+    return updates;
+  }
+};
+
+}  // namespace
+
+void RequireReachInRange(const std::string& fn, const Volume& volume, const Pose& T_world_sensor, double reach_m) {
+  const Eigen::Vector3d o = T_world_sensor.translation();
+  const double inv_vs = 1.0 / volume.voxel_size_m();
+  Require(InRange(o - Eigen::Vector3d::Constant(reach_m), inv_vs) &&
+              InRange(o + Eigen::Vector3d::Constant(reach_m), inv_vs),
+          fn + ": a return lies beyond the volume's index range (" + std::to_string(reach_m) +
+              " m from the sensor)");
+}
+
+IntegrationStats FuseSpherical(Volume& volume, const SphericalImage& image, const Pose& T_world_sensor,
+                               const SphericalFuseParams& params) {
+  IntegrationStats stats;
+  const double vs = volume.voxel_size_m(), trunc = volume.truncation_m();
+  std::vector<openvdb::Coord> origins = MarkLeaves(image, T_world_sensor, vs, trunc, params);
+  if (origins.empty()) return stats;
+  const bool with_color = !image.rgb.empty();
+  if (with_color) volume.EnableColor();
+  LeafBatch batch(volume, std::move(origins), with_color);
+  Kernel k;
+  k.img = &image;
+  k.R_sw = T_world_sensor.linear().transpose();
+  k.t_sw = -(k.R_sw * T_world_sensor.translation());
+  k.vs = vs;
+  k.R_sw_vs = (k.R_sw * vs).cast<float>();
+  k.trunc = static_cast<float>(trunc);
+  k.min_range = static_cast<float>(params.min_range_m);
+  k.max_weight = params.max_weight;
+  k.weighting = params.weighting;
+  k.carving = params.space_carving;
+  const float reach = image.max_range + static_cast<float>(trunc) * 1.001f;
+  k.reach2 = reach * reach;
+  k.lateral = static_cast<float>(LateralReach(vs));
+  size_t updates = 0, touched = 0;
+  const long long n = static_cast<long long>(batch.size());
+#pragma omp parallel for num_threads(params.num_threads) schedule(dynamic, 32) reduction(+ : updates, touched)
+  for (long long i = 0; i < n; ++i) {
+    const size_t u = k.Run(batch, static_cast<size_t>(i));
+    updates += u;
+    touched += u > 0 ? 1 : 0;
+  }
+  batch.Commit();
+  stats.voxel_updates = updates;
+  stats.leaves_touched = touched;
+  return stats;
+}
+
+}  // namespace voxfuse::fusion_detail
