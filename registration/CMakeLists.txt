@@ -1,6 +1,6 @@
 # registration reads a Volume or clouds and returns a RegistrationResult; core only.
 voxfuse_add_library(registration
-  SOURCES src/gauss_newton.cpp src/register_to_sdf.cpp src/cloud_prep.cpp src/icp.cpp
+  SOURCES src/gauss_newton.cpp src/register_to_sdf.cpp src/cloud_prep.cpp src/local_geometry.cpp src/icp.cpp
           src/trajectory_eval.cpp
   PUBLIC_DEPS voxfuse::core)
 

@@ -89,29 +89,61 @@ void BM_TrackAndFuseFrame640x480(benchmark::State& state) {
 BENCHMARK(BM_TrackAndFuseFrame640x480)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // ---------------------------------------------------------------------------------------------------------------
-// (2) Lidar pair: voxfuse point-to-plane vs PCL ICP / GICP.
+// (2) Lidar pair: voxfuse point-to-plane vs PCL ICP / GICP, every method on the SAME input clouds.
+//
+// Inputs (range(1)), prepared once outside the timed region and handed to every method:
+//   0 raw: the two scans as recorded (69792 -> 69088 points);
+//   1 cropped: points closer than 1.5 m to the sensor removed from both scans (about 5000 per scan lie within 1 m:
+//     returns from the vehicle / sensor mount that move with the sensor and pull every method towards identity);
+//   2 cropped + both clouds voxel-downsampled at 0.1 m (centroids), the preprocessing fast_gicp's benchmark uses.
+// Threads: range(0). PCL 1.13's IterativeClosestPoint and GeneralizedIterativeClosestPoint have no thread
+// option (single-threaded); their 2-thread rows are the same single-threaded runs, listed for the ratio.
+// Timed: everything a registration call does (kd-trees, normals / covariances, iterations) for every method.
+// Accuracy counters: translation / rotation error against relative.txt and against small_gicp's estimate.
+
+constexpr double kCropRadiusM = 1.5;
+constexpr double kInputVoxelM = 0.1;
+
+struct LidarInputs {
+  PointCloud source, target;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_source{new pcl::PointCloud<pcl::PointXYZ>};
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_target{new pcl::PointCloud<pcl::PointXYZ>};
+};
 
 struct LidarFixture {
   bool ok = false;
-  PointCloud source, target, source_down;
-  Pose T_reference = Pose::Identity();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_source{new pcl::PointCloud<pcl::PointXYZ>};
-  pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_source_down{new pcl::PointCloud<pcl::PointXYZ>};
-  pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_target{new pcl::PointCloud<pcl::PointXYZ>};
+  LidarInputs inputs[3];
+  Pose T_reference = Pose::Identity(), T_small_gicp = Pose::Identity();
 
   static void ToPcl(const PointCloud& in, pcl::PointCloud<pcl::PointXYZ>& out) {
     for (const auto& p : in.points)
       out.push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
   }
+  static PointCloud Crop(const PointCloud& in) {
+    PointCloud out;
+    out.T_cloud_sensor = in.T_cloud_sensor;
+    const Eigen::Vector3d sensor = in.T_cloud_sensor ? Eigen::Vector3d(in.T_cloud_sensor->translation())
+                                                     : Eigen::Vector3d::Zero();
+    for (const auto& p : in.points)
+      if ((p - sensor).norm() >= kCropRadiusM) out.points.push_back(p);
+    return out;
+  }
   LidarFixture() {
     if (!bench::HaveData("lidar_pair_fast_gicp/relative.txt")) return;
-    target = io::ReadPointCloud(bench::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
-    source = io::ReadPointCloud(bench::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
+    const PointCloud target = io::ReadPointCloud(bench::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
+    const PointCloud source = io::ReadPointCloud(bench::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
     T_reference = io::ReadPoseMatrix(bench::DataPath("lidar_pair_fast_gicp/relative.txt"));
-    source_down = VoxelDownsample(source, 0.05);
-    ToPcl(source, *pcl_source);
-    ToPcl(source_down, *pcl_source_down);
-    ToPcl(target, *pcl_target);
+    T_small_gicp = io::ReadPoseMatrix(bench::DataPath("lidar_pair_fast_gicp/small_gicp_T_target_source.txt"));
+    inputs[0].source = source;
+    inputs[0].target = target;
+    inputs[1].source = Crop(source);
+    inputs[1].target = Crop(target);
+    inputs[2].source = VoxelDownsample(inputs[1].source, kInputVoxelM);
+    inputs[2].target = VoxelDownsample(inputs[1].target, kInputVoxelM);
+    for (LidarInputs& in : inputs) {
+      ToPcl(in.source, *in.pcl_source);
+      ToPcl(in.target, *in.pcl_target);
+    }
     ok = true;
   }
   static LidarFixture& Get() {
@@ -121,55 +153,77 @@ struct LidarFixture {
   void Report(benchmark::State& state, const Pose& T) const {
     state.counters["trans_err_cm"] = (T.translation() - T_reference.translation()).norm() * 100.0;
     state.counters["rot_err_deg"] = Eigen::AngleAxisd((T.inverse() * T_reference).rotation()).angle() * 180.0 / M_PI;
+    state.counters["vs_small_gicp_cm"] = (T.translation() - T_small_gicp.translation()).norm() * 100.0;
+    state.counters["source_points"] = static_cast<double>(inputs[state.range(1)].source.size());
   }
 };
 
-/// range(0) = threads, range(1) = 1: the source is the 0.05 m voxel-downsampled copy given to PCL too.
-void BM_VoxfusePointToPlane(benchmark::State& state) {
-  LidarFixture& f = LidarFixture::Get();
-  if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
+/// The lidar settings `voxfuse register --method plane` is documented with (registration/README.md).
+IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
   IcpConfig c;
   c.max_correspondence_distance_m = 1.0;
-  c.final_correspondence_distance_m = 0.05;
-  c.source_voxel_m = state.range(1) ? 0.0 : 0.05;  // the downsampled input is already at 0.05 m
-  c.num_threads = static_cast<int>(state.range(0));
-  const PointCloud& source = state.range(1) ? f.source_down : f.source;
+  c.final_correspondence_distance_m = 0.25;
+  c.plane_objective = objective;
+  c.num_threads = threads;
+  return c;
+}
+
+template <PlaneObjective kObjective>
+void BM_VoxfuseIcp(benchmark::State& state) {
+  LidarFixture& f = LidarFixture::Get();
+  if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
+  const LidarInputs& in = f.inputs[state.range(1)];
+  const IcpConfig c = LidarIcpConfig(kObjective, static_cast<int>(state.range(0)));
   RegistrationResult r;
-  for (auto _ : state) r = IcpPointToPlane(source, f.target, Pose::Identity(), c);
+  for (auto _ : state) r = IcpPointToPlane(in.source, in.target, Pose::Identity(), c);
   state.counters["iterations"] = r.iterations;
   f.Report(state, r.T_target_source);
 }
-BENCHMARK(BM_VoxfusePointToPlane)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+void BM_VoxfusePointToPlane(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPointToPlane>(state); }
+void BM_VoxfusePlaneToPlane(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPlaneToPlane>(state); }
+BENCHMARK(BM_VoxfusePointToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(BM_VoxfusePlaneToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MeasureProcessCPUTime();
 
+/// PCL peers: same 1.0 m correspondence distance, at most 64 outer iterations, PCL's own default convergence
+/// thresholds except ICP's transformation epsilon, 1e-8 (ICP: else PCL's relative-MSE criterion; GICP: transformation
+/// epsilon 5e-4, rotation epsilon 2e-3, 20 BFGS iterations, 20 neighbours for covariances).
 template <typename Registration>
 void RunPcl(benchmark::State& state, Registration& reg) {
   LidarFixture& f = LidarFixture::Get();
   if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
-  reg.setInputSource(state.range(1) ? f.pcl_source_down : f.pcl_source);
-  reg.setInputTarget(f.pcl_target);
+  const LidarInputs& in = f.inputs[state.range(1)];
+  reg.setInputSource(in.pcl_source);
+  reg.setInputTarget(in.pcl_target);
   reg.setMaxCorrespondenceDistance(1.0);
   reg.setMaximumIterations(64);
-  reg.setTransformationEpsilon(1e-8);
   pcl::PointCloud<pcl::PointXYZ> aligned;
-  for (auto _ : state) reg.align(aligned);  // includes PCL's target kd-tree build, like voxfuse's
+  for (auto _ : state) {
+    // New input pointers force PCL to rebuild its kd-trees (and GICP its covariances) on every call, as voxfuse does.
+    reg.setInputSource(in.pcl_source);
+    reg.setInputTarget(in.pcl_target);
+    reg.align(aligned);
+  }
   Pose T = Pose::Identity();
   T.matrix() = reg.getFinalTransformation().template cast<double>();
-  state.counters["iterations"] = 0;
   f.Report(state, T);
 }
 
 void BM_PclIcp(benchmark::State& state) {
   pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setTransformationEpsilon(1e-8);
   RunPcl(state, icp);
 }
-BENCHMARK(BM_PclIcp)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PclIcp)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 void BM_PclGicp(benchmark::State& state) {
   pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
   RunPcl(state, gicp);
 }
-BENCHMARK(BM_PclGicp)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PclGicp)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace voxfuse

@@ -5,6 +5,8 @@
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
+#include "local_geometry.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -26,59 +28,107 @@ void Validate(const IcpConfig& c) {
   Require(c.kernel.scale_m >= 0.0, "IcpConfig.kernel.scale_m must not be negative");
   Require(c.source_voxel_m >= 0.0, "IcpConfig.source_voxel_m must not be negative");
   Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
+  Require(c.plane_epsilon > 0.0 && c.plane_epsilon <= 1.0, "IcpConfig.plane_epsilon must be in (0, 1]");
 }
 
-/// Target normals computed on first use (a normal is a deterministic function of the target point's
-/// neighbourhood, so computing only the matched ones gives the same result as computing all of them).
-class LazyNormals {
+/// Target local planes (normal + GICP covariance) computed on first use: each is a deterministic function of the
+/// target point's neighbourhood, so computing only the matched ones gives the same result as computing all.
+class LazyPlanes {
  public:
-  LazyNormals(const PointCloud& target, const KdTree& tree, const IcpConfig& config)
+  LazyPlanes(const PointCloud& target, const KdTree& tree, const IcpConfig& config)
       : target_(target), tree_(tree), config_(config) {
-    if (target.HasNormals()) return;
-    normals_.assign(target.size(), Eigen::Vector3d::Zero());
+    planes_.resize(target.size());
     done_.assign(target.size(), 0);
+    if (target.HasNormals()) {  // given normals: the plane covariance follows from them, nothing to compute
+      for (size_t j = 0; j < target.size(); ++j) planes_[j] = FromNormal(target.normals[j], config.plane_epsilon);
+      done_.assign(target.size(), 1);
+    }
   }
-  /// Makes sure every index in `used` has its normal (in parallel, each computed once).
+  static detail::LocalPlane FromNormal(const Eigen::Vector3d& n, double eps) {
+    detail::LocalPlane lp;
+    if (n.squaredNorm() < 0.5) return lp;
+    lp.normal = n.normalized();
+    lp.cov = Eigen::Matrix3d::Identity() - (1.0 - eps) * lp.normal * lp.normal.transpose();
+    lp.valid = true;
+    return lp;
+  }
+  /// Makes sure every matched index has its plane (in parallel, each computed once).
   void Prepare(const std::vector<int>& matches) {
-    if (target_.HasNormals()) return;
-    std::vector<int> todo;
+    todo_.clear();
     for (int j : matches)
       if (j >= 0 && !done_[static_cast<size_t>(j)]) {
         done_[static_cast<size_t>(j)] = 1;
-        todo.push_back(j);
+        todo_.push_back(j);
       }
+    if (todo_.empty()) return;
     const double radius = 4.0 * config_.max_correspondence_distance_m;
+    const Eigen::Vector3d viewpoint = target_.T_cloud_sensor ? Eigen::Vector3d(target_.T_cloud_sensor->translation())
+                                                             : Eigen::Vector3d::Zero();
 #ifdef _OPENMP
     const int threads = config_.num_threads > 0 ? config_.num_threads : omp_get_max_threads();
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 128) if (threads > 1)
+#pragma omp parallel num_threads(threads) if (threads > 1 && todo_.size() > 256)
 #endif
-    for (long t = 0; t < static_cast<long>(todo.size()); ++t) {
-      const size_t j = static_cast<size_t>(todo[static_cast<size_t>(t)]);
-      normals_[j] = PcaNormal(tree_, target_.points, target_.points[j], config_.normal_k_neighbors, radius);
+    {
+      std::vector<int> indices;
+      std::vector<double> sq_dists;
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 128)
+#endif
+      for (long t = 0; t < static_cast<long>(todo_.size()); ++t) {
+        const size_t j = static_cast<size_t>(todo_[static_cast<size_t>(t)]);
+        const Eigen::Vector3d& p = target_.points[j];
+        detail::LocalPlane lp = detail::ComputeLocalPlane(tree_, target_.points, p, config_.normal_k_neighbors, radius,
+                                                          config_.plane_epsilon, indices, sq_dists);
+        if (lp.valid && lp.normal.dot(viewpoint - p) < 0.0) lp.normal = -lp.normal;
+        planes_[j] = lp;
+      }
     }
   }
-  const Eigen::Vector3d& operator[](int j) const {
-    return target_.HasNormals() ? target_.normals[static_cast<size_t>(j)] : normals_[static_cast<size_t>(j)];
-  }
+  const detail::LocalPlane& operator[](int j) const { return planes_[static_cast<size_t>(j)]; }
 
  private:
   const PointCloud& target_;
   const KdTree& tree_;
   const IcpConfig& config_;
-  std::vector<Eigen::Vector3d> normals_;
+  std::vector<detail::LocalPlane> planes_;
   std::vector<char> done_;
+  std::vector<int> todo_;
 };
 
+/// Source points after the optional voxel downsampling, with their local planes when the objective needs them.
+struct SourcePoints {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<detail::LocalPlane> planes;  ///< empty unless needed
+};
+
+SourcePoints PrepareSource(const PointCloud& source, const IcpConfig& config, bool need_planes) {
+  SourcePoints out;
+  const PointCloud down = config.source_voxel_m > 0.0 ? VoxelDownsample(source, config.source_voxel_m) : PointCloud{};
+  const PointCloud& cloud = config.source_voxel_m > 0.0 ? down : source;
+  out.points = cloud.points;
+  if (!need_planes) return out;
+  if (cloud.HasNormals()) {
+    out.planes.reserve(cloud.size());
+    for (const Eigen::Vector3d& n : cloud.normals) out.planes.push_back(LazyPlanes::FromNormal(n, config.plane_epsilon));
+    return out;
+  }
+  const KdTree tree(out.points);
+  const Eigen::Vector3d viewpoint =
+      cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
+  out.planes = detail::ComputeLocalPlanes(tree, out.points, config.normal_k_neighbors,
+                                          4.0 * config.max_correspondence_distance_m, config.plane_epsilon, viewpoint,
+                                          config.num_threads);
+  return out;
+}
+
 /// Shared ICP driver: nearest neighbours in parallel, then `prepare(matches)`, then the linear system where
-/// `add_pair(q, target_index, kernel, system)` adds the rows of one correspondence.
+/// `add_pair(T, source_index, target_index, kernel, system)` adds the rows of one correspondence.
 template <typename Prepare, typename AddPair>
-RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, const KdTree& tree,
+RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCloud& target, const KdTree& tree,
                           const Pose& T_init, const IcpConfig& config, Prepare&& prepare, AddPair&& add_pair) {
   RegistrationResult result;
   result.T_target_source = T_init;
-  if (source.empty() || target.empty()) return result;
-  const std::vector<Eigen::Vector3d> src =
-      config.source_voxel_m > 0.0 ? VoxelDownsample(source, config.source_voxel_m).points : source.points;
+  if (src.empty() || target.empty()) return result;
   const double final_distance = config.final_correspondence_distance_m > 0.0
                                     ? config.final_correspondence_distance_m
                                     : config.max_correspondence_distance_m;
@@ -110,7 +160,7 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
           count, config.num_threads, [] { return 0; },
           [&](int, size_t i, LinearSystem& system) {
             if (matches[i] < 0) return;
-            if (add_pair(T * src[i * stride], matches[i], kernel, system)) ++system.points;
+            if (add_pair(T, i * stride, matches[i], kernel, system)) ++system.points;
           });
       ++result.iterations;
       if (last.points < 6) break;
@@ -141,9 +191,16 @@ RegistrationResult RunIcp(const PointCloud& source, const PointCloud& target, co
 RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
+  if (source.empty() || target.empty()) {
+    RegistrationResult r;
+    r.T_target_source = T_target_source_init;
+    return r;
+  }
   const KdTree tree(target.points);
-  return RunIcp(source, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
-                [&](const Eigen::Vector3d& q, int j, const RobustKernel& kernel, LinearSystem& system) {
+  const SourcePoints src = PrepareSource(source, config, false);
+  return RunIcp(src.points, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
+                [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+                  const Eigen::Vector3d q = T * src.points[i];
                   const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
                   const double w = kernel.Weight(e.norm());
                   // Three rows (one per axis), r_a = e_a with Jacobian e_a^T [I, -[q]x]; statistics below use
@@ -162,17 +219,46 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
+  if (source.empty() || target.empty()) {
+    RegistrationResult r;
+    r.T_target_source = T_target_source_init;
+    return r;
+  }
   const KdTree tree(target.points);
-  LazyNormals normals(target, tree, config);
-  return RunIcp(source, target, tree, T_target_source_init, config,
-                [&](const std::vector<int>& matches) { normals.Prepare(matches); },
-                [&](const Eigen::Vector3d& q, int j, const RobustKernel& kernel, LinearSystem& system) {
-                  const Eigen::Vector3d& n = normals[j];
-                  if (n.squaredNorm() < 0.5) return false;  // no normal could be estimated there
-                  const double r = n.dot(q - target.points[static_cast<size_t>(j)]);
-                  system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(r));
-                  return true;
-                });
+  LazyPlanes planes(target, tree, config);
+  const PlaneObjective objective = config.plane_objective;
+  const SourcePoints src = PrepareSource(source, config, objective != PlaneObjective::kPointToPlane);
+  const auto prepare = [&](const std::vector<int>& matches) { planes.Prepare(matches); };
+  return RunIcp(
+      src.points, target, tree, T_target_source_init, config, prepare,
+      [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+        const detail::LocalPlane& pt = planes[j];
+        if (!pt.valid) return false;  // no plane could be estimated there
+        const Eigen::Vector3d q = T * src.points[i];
+        const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
+        if (objective == PlaneObjective::kPointToPlane) {
+          const double r = pt.normal.dot(e);
+          system.AddRow(PointJacobianRow(pt.normal, q), r, kernel.Weight(r));
+          return true;
+        }
+        const detail::LocalPlane& ps = src.planes[i];
+        if (!ps.valid) return false;
+        const Eigen::Matrix3d R = T.linear();
+        if (objective == PlaneObjective::kSymmetric) {
+          Eigen::Vector3d n = R * ps.normal;
+          if (n.dot(pt.normal) < 0.0) n = -n;
+          n += pt.normal;
+          const double r = n.dot(e);
+          // Residual along the averaged normal; the Jacobian of the normal's rotation is neglected (its effect
+          // vanishes at the optimum, where r = 0), as in the linearised symmetric objective.
+          system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(0.5 * r));
+          return true;
+        }
+        const Eigen::Matrix3d C = pt.cov + R * ps.cov * R.transpose();
+        const Eigen::Matrix3d M = C.inverse();
+        system.AddBlock(q, M, e, kernel.Weight(e.norm()), pt.normal.dot(e));
+        return true;
+      });
 }
 
 }  // namespace voxfuse

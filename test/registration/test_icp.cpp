@@ -52,6 +52,21 @@ TEST_F(SimulatedScanPair, PointToPlaneRecoversTheRelativePose) {
   EXPECT_LT(r.score, 0.01);
 }
 
+TEST_F(SimulatedScanPair, SymmetricAndPlaneToPlaneObjectivesRecoverTheRelativePose) {
+  source_.T_cloud_sensor = Pose::Identity();  // source normals are oriented to the source sensor
+  for (PlaneObjective objective : {PlaneObjective::kSymmetric, PlaneObjective::kPlaneToPlane}) {
+    IcpConfig c;
+    c.max_correspondence_distance_m = 0.5;
+    c.final_correspondence_distance_m = 0.05;
+    c.plane_objective = objective;
+    const RegistrationResult r = IcpPointToPlane(source_, target_, Pose::Identity(), c);
+    EXPECT_TRUE(r.converged);
+    // Same bar as point-to-plane: 2 mm noise over ~20k correspondences.
+    EXPECT_LT((r.T_target_source.translation() - T_target_source_.translation()).norm(), 0.005);
+    EXPECT_LT(RotationErrorDeg(r.T_target_source, T_target_source_), 0.1);
+  }
+}
+
 TEST_F(SimulatedScanPair, PointToPointRecoversTheRelativePose) {
   // Point-to-point is exact only when the points correspond (it is biased by the different sampling of two
   // scans), so the source is every 3rd target point moved by the inverse pose, with 1 mm jitter.

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <random>
@@ -39,6 +41,20 @@ TEST(PointJacobianRow, MatchesNumericalDerivativeOfTheLeftPerturbation) {
     const double numeric = (g.dot(ExpSe3(d) * q) - g.dot(ExpSe3(-d) * q)) / (2 * h);
     EXPECT_NEAR(J[i], numeric, 1e-8);
   }
+}
+
+TEST(LinearSystem, AddBlockEqualsThreeRowsOfTheWhitenedResidual) {
+  // e^T M e with M = L L^T is the sum of the squares of the rows of L^T e, each with Jacobian L^T [I, -[q]x].
+  const Eigen::Vector3d q(0.4, -1.3, 2.2), e(0.01, -0.02, 0.005);
+  Eigen::Matrix3d A;
+  A << 2.0, 0.3, -0.1, 0.3, 1.5, 0.2, -0.1, 0.2, 0.7;
+  const Eigen::Matrix3d M = A * A.transpose();
+  const Eigen::Matrix3d L = M.llt().matrixL();
+  LinearSystem rows, block;
+  for (int a = 0; a < 3; ++a) rows.AddRow(PointJacobianRow(L.col(a), q), L.col(a).dot(e), 0.7);
+  block.AddBlock(q, M, e, 0.7, 0.0);
+  EXPECT_TRUE(block.FullHessian().isApprox(rows.FullHessian(), 1e-12));
+  EXPECT_TRUE(block.b.isApprox(rows.b, 1e-12));
 }
 
 TEST(SolveGaussNewton, RecoversAKnownSmallMotionFromPlaneResiduals) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -37,6 +38,24 @@ struct LinearSystem {
     b.noalias() += (w * r) * J.transpose();
     sum_abs_residual += std::abs(r);
     sum_sq_residual += r * r;
+    ++rows;
+  }
+  /// Adds a 3-vector residual e at transformed point q (Jacobian J = [I, -[q]x]) with information matrix M
+  /// (symmetric 3x3) and weight w: H += w J^T M J, b += w J^T M e. Statistics count |r_stat| once.
+  void AddBlock(const Eigen::Vector3d& q, const Eigen::Matrix3d& M, const Eigen::Vector3d& e, double w,
+                double r_stat) {
+    // J^T M J with J = [I, -[q]x]: blocks M, M(-[q]x), ([q]x)M(-[q]x) written out to avoid 3x6 products.
+    Eigen::Matrix3d Q;
+    Q << 0, -q.z(), q.y(), q.z(), 0, -q.x(), -q.y(), q.x(), 0;
+    const Eigen::Matrix3d MQ = M * Q;  // M [q]x
+    H.topLeftCorner<3, 3>() += w * M;
+    H.topRightCorner<3, 3>() -= w * MQ;
+    H.bottomRightCorner<3, 3>() -= w * (Q * MQ);  // (-[q]x)^T M (-[q]x) = -[q]x M [q]x
+    const Eigen::Vector3d Me = M * e;
+    b.head<3>() += w * Me;
+    b.tail<3>() += w * q.cross(Me);  // (-[q]x)^T M e = [q]x M e
+    sum_abs_residual += std::abs(r_stat);
+    sum_sq_residual += r_stat * r_stat;
     ++rows;
   }
   LinearSystem& operator+=(const LinearSystem& o) {

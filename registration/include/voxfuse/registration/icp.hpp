@@ -7,6 +7,13 @@
 
 namespace voxfuse {
 
+/// The residual IcpPointToPlane minimises for a correspondence (s, t), e = T s - t.
+enum class PlaneObjective {
+  kPointToPlane,  ///< n_t . e (Chen & Medioni)
+  kSymmetric,     ///< (R n_s + n_t) . e, source normals too (Rusinkiewicz 2019)
+  kPlaneToPlane,  ///< e^T (C_t + R C_s R^T)^-1 e with plane-regularised covariances (Segal et al. 2009, GICP)
+};
+
 struct IcpConfig {
   /// Correspondences farther apart than this are dropped [m]. ICP starts here and, each time it converges,
   /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance). A stage at distance
@@ -22,6 +29,9 @@ struct IcpConfig {
   double translation_eps_m = 1e-5;  ///< a stage converges once an update moves less than this [m]
   double rotation_eps_rad = 1e-5;   ///< and rotates less than this [rad]
   int num_threads = 0;              ///< 0 = OpenMP default; results are identical for any count
+  PlaneObjective plane_objective = PlaneObjective::kPointToPlane;  ///< IcpPointToPlane's residual
+  /// kPlaneToPlane: covariance eigenvalue along the normal relative to the in-plane ones (GICP's epsilon).
+  double plane_epsilon = 1e-3;
 };
 
 /// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target).
