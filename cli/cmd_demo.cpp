@@ -4,12 +4,15 @@
 #include "json.hpp"
 #include "progress.hpp"
 
+#include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
 #include <voxfuse/core/raycast.hpp>
 #include <voxfuse/fusion/integrate_depth.hpp>
 #include <voxfuse/io/image_io.hpp>
 #include <voxfuse/io/mesh_io.hpp>
 #include <voxfuse/io/vdb_io.hpp>
+#include <voxfuse/recognition/detect.hpp>
+#include <voxfuse/recognition/part_model.hpp>
 #include <voxfuse/sim/sensors.hpp>
 
 #include <algorithm>
@@ -40,6 +43,58 @@ SurfaceError MeasureSurfaceError(const TriangleMesh& mesh, const sim::Scene& sce
   return result;
 }
 
+/// Directions (part to camera) from which the demo's cameras below the engine see the filters: below and around,
+/// never from above. Scanning the model only from these keeps its hidden faces (the plate's top, the filters'
+/// upper ends under the block) out of its descriptors.
+std::vector<Eigen::Vector3d> ViewDirectionsFromBelow() {
+  std::vector<Eigen::Vector3d> dirs{{0.0, 0.0, -1.0}};
+  for (int a = 0; a < 8; ++a) {
+    const double az = a * M_PI / 4.0;
+    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);  // 45 degrees below
+    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);  // nearly level
+  }
+  return dirs;
+}
+
+struct DetectionOutcome {
+  bool found = false;  ///< a verified instance exists
+  recognition::Instance best;
+  double translation_error_m = 0.0, rotation_error_deg = 0.0;
+  size_t instances = 0;
+  double seconds = 0.0;
+};
+
+/// Finds the oil-filter triplet in the fused map (model: a virtual scan of the part from below) and measures the
+/// best instance against the scene's ground truth.
+DetectionOutcome DetectFilters(const Volume& volume, const sim::Scene& scene, recognition::KeypointMethod method,
+                               int threads) {
+  const auto start = std::chrono::steady_clock::now();
+  const double voxel = volume.voxel_size_m();
+  recognition::VirtualScanConfig scan;
+  scan.camera.noise_sigma_at_1m_m = 0.0;
+  scan.camera.num_threads = threads;
+  scan.voxel_m = voxel;
+  scan.view_directions = ViewDirectionsFromBelow();
+  const PointCloud model = recognition::VirtualScan(sim::MakeOilFilterTriplet(), scan);
+  recognition::DetectConfig config = recognition::DetectConfigForResolution(voxel, method);
+  config.num_threads = threads;
+  // A fused TSDF surface against an exact scan: PCL's 0.25 keeps too few true matches for a consistency group
+  // (test/recognition/engine_fixture.hpp measures it); 0.6 finds the triplet.
+  config.match.max_squared_distance = 0.6f;
+  const std::vector<recognition::Instance> instances =
+      recognition::DetectPart(recognition::DetectionScene::FromVolume(volume), model, config);
+  DetectionOutcome out;
+  out.instances = instances.size();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (instances.empty() || scene.parts.empty()) return out;
+  out.best = instances.front();  // verified first, best score first
+  out.found = out.best.verified;
+  const Pose& truth = scene.parts[0].T_world_part;
+  out.translation_error_m = (out.best.T_scene_model.translation() - truth.translation()).norm();
+  out.rotation_error_deg = recognition::RotationDistanceDeg(out.best.T_scene_model, truth);
+  return out;
+}
+
 /// An oblique view from below of the filters' side of the engine, for a person to look at.
 Pose PreviewPose(const sim::Scene& scene) {
   const Eigen::Vector3d target =
@@ -49,21 +104,24 @@ Pose PreviewPose(const sim::Scene& scene) {
 }
 
 int Run(const std::vector<std::string>& raw) {
-  Args args("voxfuse demo [--out DIR] [--seed S] [--rows R] [--cols C] [--spacing M] [--voxel M] [--trunc M] [--json]",
+  Args args("voxfuse demo [--out DIR] [--seed S] [--rows R] [--cols C] [--spacing M] [--voxel M] [--trunc M]\n                     [--keypoints uniform|iss|harris|sift] [--no-detect] [--json]",
             {{"out", "output folder for map.vdb, mesh.ply, preview.png", true, false, "demo_out"},
              {"seed", "engine scene seed (places the oil filters)", true, false, "1"},
              {"rows", "viewpoint grid rows (>= 3)", true, false, "3"},
              {"cols", "viewpoint grid columns (>= 3)", true, false, "3"},
              {"spacing", "viewpoint grid spacing [m]", true, false, "0.25"},
-             {"voxel", "voxel size [m]", true, false, "0.01"},
-             {"trunc", "truncation distance [m]", true, false, "0.03"},
+             {"voxel", "voxel size [m]", true, false, "0.005"},
+             {"trunc", "truncation distance [m]", true, false, "0.02"},
              {"noise", "depth noise sigma at 1 m [m] (grows with depth squared)", true, false, "0.0015"},
              {"threads", "threads (0 = all cores)", true, false, "0"},
+             {"keypoints", "keypoint detector for finding the filters: uniform | iss | harris | sift", true, false, "uniform"},
+             {"no-detect", "skip finding the oil filters", false},
              {"json", "print the summary as one JSON object", false}},
             raw);
   if (args.help()) {
     std::cout << "Simulates the engine scene from a viewpoint grid below it, fuses the depth frames into a TSDF,\n"
-                 "writes map.vdb, mesh.ply and preview.png, and measures the mesh against the true surface.\n\n"
+                 "writes map.vdb, mesh.ply and preview.png, measures the mesh against the true surface, then finds the\n"
+                 "oil-filter triplet in the map and measures its pose against the truth.\n\n"
               << args.HelpText();
     return 0;
   }
@@ -76,6 +134,13 @@ int Run(const std::vector<std::string>& raw) {
   if (noise < 0 || noise > 0.05) throw UsageError("--noise must be in [0, 0.05] m");
   const long seed = args.GetInt("seed");
   if (seed < 0) throw UsageError("--seed must be >= 0");
+  recognition::KeypointMethod method;
+  try {
+    method = recognition::ParseKeypointMethod(args.Get("keypoints"));
+  } catch (const Error&) {
+    throw UsageError("--keypoints must be uniform, iss, harris or sift");
+  }
+  const bool detect = !args.Has("no-detect");
   const std::filesystem::path out = args.Get("out");
   std::filesystem::create_directories(out);
 
@@ -109,6 +174,7 @@ int Run(const std::vector<std::string>& raw) {
   raycast_config.max_depth_m = 4.0;
   io::WritePng(out / "preview.png", ShadeNormals(Raycast(volume, camera_config.camera, PreviewPose(scene), raycast_config)));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const DetectionOutcome found = detect ? DetectFilters(volume, scene, method, static_cast<int>(threads)) : DetectionOutcome{};
 
   if (args.Has("json")) {
     JsonObject json;
@@ -127,6 +193,17 @@ int Run(const std::vector<std::string>& raw) {
         .Add("mean_surface_error_voxels", error.mean_m / voxel)
         .Add("seconds", seconds)
         .Add("out", out.string());
+    if (detect) {
+      json.Add("keypoints", recognition::ToString(method))
+          .Add("filters_found", found.found)
+          .Add("instances", found.instances)
+          .Add("detect_seconds", found.seconds);
+      if (found.instances > 0)
+        json.Add("filters_translation_error_m", found.translation_error_m)
+            .Add("filters_rotation_error_deg", found.rotation_error_deg)
+            .Add("filters_score_m", found.best.score)
+            .Add("filters_surface_fraction", found.best.surface_fraction);
+    }
     std::cout << json.str() << "\n";
   } else {
     std::cout << "voxfuse demo: engine scene (seed " << seed << "), " << viewpoints.size() << " depth frames from a "
@@ -138,6 +215,16 @@ int Run(const std::vector<std::string>& raw) {
               << error.mean_m / voxel << " voxel), p95 " << error.p95_m * 1000 << " mm\n"
               << "  wrote " << (out / "map.vdb").string() << ", " << (out / "mesh.ply").string() << ", "
               << (out / "preview.png").string() << " in " << seconds << " s\n";
+    if (detect && found.instances == 0) {
+      std::cout << "  oil filters (" << recognition::ToString(method) << " keypoints): no instance found in "
+                << found.seconds << " s\n";
+    } else if (detect) {
+      std::cout << "  oil filters (" << recognition::ToString(method) << " keypoints): "
+                << (found.found ? "found" : "best instance NOT verified") << ", pose error "
+                << found.translation_error_m * 1000 << " mm, " << found.rotation_error_deg << " deg (score "
+                << found.best.score * 1000 << " mm, " << found.best.surface_fraction * 100 << " % on the surface) in "
+                << found.seconds << " s\n";
+    }
   }
   return 0;
 }

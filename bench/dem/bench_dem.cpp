@@ -1,6 +1,7 @@
 // Rasterise + fuse speed of IntegrateCloud on ~130k-point lidar scans at 0.1 m cells, 1 and 2 threads, against a
 // naive single-threaded std::unordered_map per-cell Welford baseline in the same binary. No Debian library offers
-// this stage, so the baseline is the peer. Memory per observed cell is reported as a counter.
+// this stage, so the baseline is the peer. Memory per observed cell is reported as a counter. "CPU" is the
+// process CPU time of all threads, so wall against CPU shows how much of the machine a run really got.
 #include <voxfuse/fusion/elevation_integration.hpp>
 #include <voxfuse/sim/scene.hpp>
 #include <voxfuse/sim/sensors.hpp>
@@ -70,7 +71,7 @@ void BM_IntegrateCloud(benchmark::State& state) {
   state.counters["bytes_per_cell"] = static_cast<double>(map.MemoryBytes()) / static_cast<double>(map.size());
 }
 BENCHMARK(BM_IntegrateCloud)->ArgNames({"threads", "fresh"})->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(1.0);
 
 /// The naive baseline: per point, world transform, cell key, hash-map look-up, Welford update (mean, M2, min,
 /// max, count, time), single-threaded.
@@ -127,7 +128,7 @@ void BM_NaiveUnorderedMapWelford(benchmark::State& state) {
   state.counters["cells"] = static_cast<double>(map.size());
 }
 BENCHMARK(BM_NaiveUnorderedMapWelford)->ArgNames({"fresh"})->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)
-    ->UseRealTime()->MinTime(1.0);
+    ->UseRealTime()->MeasureProcessCPUTime()->MinTime(1.0);
 
 }  // namespace
 

@@ -1,6 +1,7 @@
 #include <voxfuse/fusion/elevation_integration.hpp>
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -14,15 +15,6 @@
 
 namespace voxfuse {
 namespace {
-
-int ThreadCount(int requested) {
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads();
-#else
-  (void)requested;
-  return 1;
-#endif
-}
 
 int ThreadId() {
 #ifdef _OPENMP
@@ -52,18 +44,28 @@ struct RasterPoint {
   float z_m, noise_var_m2;
 };
 
-/// Sort record: the stable radix sort keeps input order within a cell, so no point index is needed, and the
-/// per-cell fold then reads its points sequentially.
+/// Sort records: the stable radix sort keeps input order within a cell, so no point index is needed, and the
+/// per-cell fold then reads its points sequentially. Welford maps whose key fits 32 bits (a bounding box of up
+/// to 2^32 cells) sort 8-byte records, half the memory traffic of the general 16-byte one.
 struct KeyedPoint {
   std::uint64_t key;  ///< compact cell key; one past the last cell for dropped points (sorts last)
   float z_m;
   float noise_var_m2;
+  static KeyedPoint Make(std::uint64_t key, float z, float var) { return {key, z, var}; }
+  float noise_var() const { return noise_var_m2; }
+};
+struct CompactKeyedPoint {
+  std::uint32_t key;
+  float z_m;
+  static CompactKeyedPoint Make(std::uint64_t key, float z, float) { return {static_cast<std::uint32_t>(key), z}; }
+  float noise_var() const { return 0.0f; }
 };
 
 /// Reused buffers (one set per calling thread) so repeated scans do not reallocate.
 struct Scratch {
   std::vector<RasterPoint> points;
   std::vector<KeyedPoint> keys, keys_tmp;
+  std::vector<CompactKeyedPoint> compact, compact_tmp;
   std::vector<std::uint32_t> run_start;
   std::vector<CellKey> run_keys;
   std::vector<std::int32_t> positions;
@@ -72,7 +74,8 @@ struct Scratch {
 
 /// Stable LSD radix sort on the low `bits` bits of the key (11-bit digits), parallel histogram and scatter over
 /// contiguous chunks so equal keys keep input order.
-void RadixSort(std::vector<KeyedPoint>& a, std::vector<KeyedPoint>& tmp, int bits, int threads, std::vector<size_t>& hist) {
+template <typename Record>
+void RadixSort(std::vector<Record>& a, std::vector<Record>& tmp, int bits, int threads, std::vector<size_t>& hist) {
   constexpr int kDigitBits = 11;
   constexpr size_t kBuckets = size_t{1} << kDigitBits;
   const size_t n = a.size();
@@ -105,7 +108,8 @@ void RadixSort(std::vector<KeyedPoint>& a, std::vector<KeyedPoint>& tmp, int bit
 }
 
 /// Folds one cell's points (in input order) into its state: Welford or 1D Kalman, with Mahalanobis gating.
-void FuseRun(ElevationCell& cell, const KeyedPoint* run, size_t count, bool kalman,
+template <typename Record>
+void FuseRun(ElevationCell& cell, const Record* run, size_t count, bool kalman,
              const CloudIntegrationConfig& config, double timestamp_s, size_t& fused, size_t& gated) {
   double mean = cell.mean_m, var = cell.variance_m2;
   double lo = cell.min_m, hi = cell.max_m;
@@ -114,9 +118,9 @@ void FuseRun(ElevationCell& cell, const KeyedPoint* run, size_t count, bool kalm
   const double floor2 = config.gate_floor_m * config.gate_floor_m;
   bool fresh = n == 0 && n_gated == 0;
   for (size_t q = 0; q < count; ++q) {
-    const KeyedPoint& p = run[q];
+    const Record& p = run[q];
     const double z = p.z_m;
-    const double r = kalman ? std::max<double>(p.noise_var_m2, 1e-12) : 0.0;
+    const double r = kalman ? std::max<double>(p.noise_var(), 1e-12) : 0.0;
     if (fresh) {
       lo = hi = z;
       fresh = false;
@@ -157,6 +161,62 @@ void FuseRun(ElevationCell& cell, const KeyedPoint* run, size_t count, bool kalm
   cell.count = n;
   cell.gated = n_gated;
   cell.time_s = timestamp_s;
+}
+
+/// Keys every rasterised point, sorts, splits the sorted records into per-cell runs, finds or inserts the cells
+/// and folds each run into its cell (runs in parallel: each cell is touched by one run only).
+template <typename Record>
+void SortAndFuse(ElevationMap& map, Scratch& s, std::vector<Record>& keys, std::vector<Record>& keys_tmp,
+                 std::int32_t i_min, std::int32_t j_min, int j_bits, int bits, std::uint64_t invalid_key, bool kalman,
+                 const CloudIntegrationConfig& config, double timestamp_s, int threads, CloudIntegrationStats& stats) {
+  const size_t n = s.points.size();
+  const auto nn = static_cast<std::int64_t>(n);
+  const std::uint64_t j_mask = (std::uint64_t{1} << j_bits) - 1;
+  keys.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t q = 0; q < nn; ++q) {
+    const RasterPoint& rp = s.points[q];
+    const std::uint64_t key =
+        rp.i == std::numeric_limits<std::int32_t>::min()
+            ? invalid_key
+            : (static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) << j_bits) |
+                  static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.j) - j_min);
+    keys[q] = Record::Make(key, rp.z_m, rp.noise_var_m2);
+  }
+  RadixSort(keys, keys_tmp, bits, threads, s.histogram);
+
+  // Runs of equal keys = cells.
+  s.run_start.clear();
+  s.run_keys.clear();
+  size_t valid_end = n;
+  for (size_t q = 0; q < n; ++q) {
+    const std::uint64_t key = keys[q].key;
+    if (key == invalid_key) {
+      valid_end = q;
+      break;
+    }
+    if (q == 0 || key != keys[q - 1].key) {
+      s.run_start.push_back(static_cast<std::uint32_t>(q));
+      s.run_keys.push_back({static_cast<std::int32_t>(i_min + static_cast<std::int64_t>(key >> j_bits)),
+                            static_cast<std::int32_t>(j_min + static_cast<std::int64_t>(key & j_mask))});
+    }
+  }
+  stats.points_dropped = n - valid_end;
+  s.run_start.push_back(static_cast<std::uint32_t>(valid_end));
+  stats.cells_created = map.FindOrInsertMany(s.run_keys, s.positions, threads);
+  stats.cells_touched = s.run_keys.size();
+
+  std::vector<ElevationCell>& cells = map.mutable_cells();
+  const auto runs = static_cast<std::int64_t>(s.run_keys.size());
+  size_t fused = 0, gated = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 256) reduction(+ : fused, gated)
+  for (std::int64_t r = 0; r < runs; ++r) {
+    const size_t begin = s.run_start[r], end = s.run_start[r + 1];
+    FuseRun(cells[static_cast<size_t>(s.positions[r])], &keys[begin], end - begin, kalman, config,
+            timestamp_s, fused, gated);
+  }
+  stats.points_fused = fused;
+  stats.points_gated = gated;
 }
 
 void ValidateConfig(const CloudIntegrationConfig& c) {
@@ -207,7 +267,6 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   static thread_local Scratch scratch;  // per calling thread; OpenMP workers reach it through `s`
   Scratch& s = scratch;
   s.points.resize(n);
-  s.keys.resize(n);
   std::int32_t i_min = std::numeric_limits<std::int32_t>::max(), i_max = std::numeric_limits<std::int32_t>::min();
   std::int32_t j_min = i_min, j_max = i_max;
   const auto nn = static_cast<std::int64_t>(n);
@@ -249,51 +308,12 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   const std::uint64_t i_span = static_cast<std::uint64_t>(static_cast<std::int64_t>(i_max) - i_min) + 1;
   const int bits = bit_width(i_span) + j_bits;
   const std::uint64_t invalid_key = i_span << j_bits;
-  const std::uint64_t j_mask = (std::uint64_t{1} << j_bits) - 1;
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::int64_t q = 0; q < nn; ++q) {
-    const RasterPoint& rp = s.points[q];
-    const std::uint64_t key =
-        rp.i == std::numeric_limits<std::int32_t>::min()
-            ? invalid_key
-            : (static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.i) - i_min) << j_bits) |
-                  static_cast<std::uint64_t>(static_cast<std::int64_t>(rp.j) - j_min);
-    s.keys[q] = {key, rp.z_m, rp.noise_var_m2};
-  }
-  RadixSort(s.keys, s.keys_tmp, bits, threads, s.histogram);
-
-  // Runs of equal keys = cells.
-  s.run_start.clear();
-  s.run_keys.clear();
-  size_t valid_end = n;
-  for (size_t q = 0; q < n; ++q) {
-    const std::uint64_t key = s.keys[q].key;
-    if (key == invalid_key) {
-      valid_end = q;
-      break;
-    }
-    if (q == 0 || key != s.keys[q - 1].key) {
-      s.run_start.push_back(static_cast<std::uint32_t>(q));
-      s.run_keys.push_back({static_cast<std::int32_t>(i_min + static_cast<std::int64_t>(key >> j_bits)),
-                            static_cast<std::int32_t>(j_min + static_cast<std::int64_t>(key & j_mask))});
-    }
-  }
-  stats.points_dropped = n - valid_end;
-  s.run_start.push_back(static_cast<std::uint32_t>(valid_end));
-  stats.cells_created = map.FindOrInsertMany(s.run_keys, s.positions, threads);
-  stats.cells_touched = s.run_keys.size();
-
-  std::vector<ElevationCell>& cells = map.mutable_cells();
-  const auto runs = static_cast<std::int64_t>(s.run_keys.size());
-  size_t fused = 0, gated = 0;
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 256) reduction(+ : fused, gated)
-  for (std::int64_t r = 0; r < runs; ++r) {
-    const size_t begin = s.run_start[r], end = s.run_start[r + 1];
-    FuseRun(cells[static_cast<size_t>(s.positions[r])], &s.keys[begin], end - begin, kalman, config,
-            timestamp_s, fused, gated);
-  }
-  stats.points_fused = fused;
-  stats.points_gated = gated;
+  if (!kalman && bits <= 32)
+    SortAndFuse(map, s, s.compact, s.compact_tmp, i_min, j_min, j_bits, bits, invalid_key, kalman, config, timestamp_s,
+                threads, stats);
+  else
+    SortAndFuse(map, s, s.keys, s.keys_tmp, i_min, j_min, j_bits, bits, invalid_key, kalman, config, timestamp_s,
+                threads, stats);
   return stats;
 }
 

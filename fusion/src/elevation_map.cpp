@@ -1,28 +1,13 @@
 #include <voxfuse/fusion/elevation_map.hpp>
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace voxfuse {
-namespace {
-
-int ThreadCount(int requested) {
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads();
-#else
-  (void)requested;
-  return 1;
-#endif
-}
-
-}  // namespace
 
 ElevationMap::ElevationMap(const ElevationMapConfig& config) : config_(config) {
   Require(std::isfinite(config.cell_size_m) && config.cell_size_m > 0.0,

@@ -89,6 +89,10 @@ TEST(Cli, DemoMeetsItsSurfaceErrorBarAndWritesItsFiles) {
   EXPECT_GE(JsonField(r.output, "frames"), 9);
   EXPECT_GT(JsonField(r.output, "active_voxels"), 10000);
   for (const char* file : {"map.vdb", "mesh.ply", "preview.png"}) EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
+  // The demo goes on to find the oil filters: the bar for a found part is 1 cm and 2 degrees.
+  EXPECT_NE(r.output.find("\"filters_found\": true"), std::string::npos) << r.output;
+  EXPECT_LE(JsonField(r.output, "filters_translation_error_m"), 0.01) << r.output;
+  EXPECT_LE(JsonField(r.output, "filters_rotation_error_deg"), 2.0) << r.output;
 
   const RunResult info = RunCli("info --json " + (dir / "map.vdb").string());
   ASSERT_EQ(info.exit_code, 0) << info.output;
