@@ -3,6 +3,9 @@ if(TARGET voxfuse_fusion)
   # Not a Google Benchmark: prints the detection accuracy table (per detector: successes, errors, time).
   voxfuse_add_executable(eval_detect_sim SOURCES eval_detect_sim.cpp
     DEPS voxfuse::recognition voxfuse::fusion voxfuse::sim)
+  # Keypoint counts, repeatability and match inlier ratios per detector on one fused engine.
+  voxfuse_add_executable(diag_keypoints_sim SOURCES diag_keypoints_sim.cpp
+    DEPS voxfuse::recognition voxfuse::fusion voxfuse::sim)
 endif()
 
 find_package(PCL 1.13 QUIET COMPONENTS common io kdtree search features filters recognition)

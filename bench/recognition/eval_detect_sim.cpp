@@ -46,12 +46,20 @@ int main(int argc, char** argv) {
       sum_r += e.rotation_deg;
       max_r = std::max(max_r, e.rotation_deg);
       std::fprintf(stderr,
-                   "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f verified %d | scene pts %zu kp %zu/%zu corr %zu "
+                   "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f free %.2f verified %d | scene pts %zu kp %zu/%zu corr %zu "
                    "groups %zu hyps %zu inst %zu | %.2f s\n",
                    vr::ToString(method).c_str(), s + 1, good ? "OK  " : "FAIL", e.translation_m * 1e3, e.rotation_deg,
                    inst.empty() ? -1.0 : inst.front().score, inst.empty() ? 0.0 : inst.front().surface_fraction,
+                   inst.empty() ? 0.0 : inst.front().free_space_fraction,
                    inst.empty() ? 0 : int(inst.front().verified), st.scene_points, st.scene_keypoints,
                    st.model_keypoints, st.correspondences, st.groups, st.hypotheses, inst.size(), sec);
+      if (std::getenv("EVAL_VERBOSE"))
+        for (const auto& i : inst) {
+          const auto ei = test::ErrorOf(i.T_scene_model, engines[s].T_world_part);
+          std::fprintf(stderr, "    t %.1f mm r %.1f deg score %.4f frac %.2f free %.2f verified %d inliers %zu group %zu\n",
+                       ei.translation_m * 1e3, ei.rotation_deg, i.score, i.surface_fraction, i.free_space_fraction,
+                       int(i.verified), i.inliers, i.group_size);
+        }
     }
     std::printf("| %s | %d/%d | %.2f | %.2f | %.2f | %.2f | %.2f |\n", vr::ToString(method).c_str(), ok, num_seeds,
                 1e3 * sum_t / num_seeds, 1e3 * max_t, sum_r / num_seeds, max_r, sum_time / num_seeds);

@@ -110,15 +110,19 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
   const long long n = static_cast<long long>(model.size());
   // Per-point values, summed serially afterwards so the result does not depend on the thread count.
   std::vector<double> dist(model.size(), -1.0);  // -1 = unobserved / no scene point close enough
+  std::vector<char> free_space(model.size(), 0);
   const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
   if (scene.volume) {
+    const double free_m = config.free_space_m > 0.0 ? config.free_space_m : 0.5 * scene.volume->truncation_m();
 #pragma omp parallel num_threads(threads)
     {
       SdfSampler sampler(*scene.volume);
 #pragma omp for schedule(static)
       for (long long i = 0; i < n; ++i) {
         const auto s = sampler.Sample(T_scene_model * model[i], config.min_weight);
-        if (s) dist[i] = std::abs(static_cast<double>(s->sdf_m));
+        if (!s) continue;
+        dist[i] = std::abs(static_cast<double>(s->sdf_m));
+        free_space[i] = s->sdf_m > free_m;
       }
     }
   } else {
@@ -139,8 +143,12 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
     if (d <= config.near_surface_m) ++near;
   }
   inst.score = valid ? sum / static_cast<double>(valid) : std::numeric_limits<double>::infinity();
-  inst.surface_fraction = model.empty() ? 0.0 : static_cast<double>(near) / static_cast<double>(model.size());
-  inst.verified = near > 0 && inst.score <= config.max_score_m && inst.surface_fraction >= config.min_surface_fraction;
+  const size_t free_count = static_cast<size_t>(std::count(free_space.begin(), free_space.end(), 1));
+  const double total = std::max<double>(1.0, static_cast<double>(model.size()));
+  inst.surface_fraction = static_cast<double>(near) / total;
+  inst.free_space_fraction = static_cast<double>(free_count) / total;
+  inst.verified = near > 0 && inst.score <= config.max_score_m && inst.surface_fraction >= config.min_surface_fraction &&
+                  inst.free_space_fraction <= config.max_free_space_fraction;
   return inst;
 }
 
@@ -201,7 +209,30 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
     const auto r = EstimatePoseRansac(model_kp, scene_kp, corr, rc, groups[g].members);
     if (r.success) hyps.push_back({r.T_scene_model, r.inliers.size(), groups[g].members.size(), g});
   }
-  std::stable_sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) {
+  // Volume scenes: the few keypoint inliers of a group say little in a repetitive scene (the triplet flipped
+  // onto a flat underside collects as many), so every hypothesis gets a quick point-to-SDF refinement of a
+  // subsampled model (at most ~2000 points, one coarse level) and is ranked by how well the whole model then
+  // fits: fraction of model points on the surface minus the fraction in observed free space. Cloud scenes
+  // keep the RANSAC ranking (ties and clouds: more inliers first).
+  std::vector<double> prescore(hyps.size(), 0.0);
+  for (size_t h = 0; h < hyps.size(); ++h) hyps[h].order = h;
+  if (scene.volume && config.refine && !hyps.empty()) {
+    std::vector<Eigen::Vector3d> sub;
+    const size_t stride = std::max<size_t>(1, model_cloud.size() / 2000);
+    for (size_t i = 0; i < model_cloud.size(); i += stride) sub.push_back(model_cloud.points[i]);
+    SdfRegistrationConfig quick = WithThreads(config.sdf_refinement, threads);
+    quick.subsampling_levels = {1};
+    quick.max_iterations = std::min(quick.max_iterations, 10);
+    const VerificationConfig vc = WithThreads(config.verification, threads);
+    for (size_t h = 0; h < hyps.size(); ++h) {
+      const auto r = RegisterToSdf(*scene.volume, sub, hyps[h].T, quick);
+      if (r.points_used > 0) hyps[h].T = r.T_target_source;
+      const Instance i = ScoreInstance(scene, nullptr, sub, hyps[h].T, vc);
+      prescore[h] = i.surface_fraction - i.free_space_fraction;
+    }
+  }
+  std::stable_sort(hyps.begin(), hyps.end(), [&](const Hypothesis& a, const Hypothesis& b) {
+    if (prescore[a.order] != prescore[b.order]) return prescore[a.order] > prescore[b.order];
     return a.inliers != b.inliers ? a.inliers > b.inliers : a.group_size > b.group_size;
   });
   if (config.max_hypotheses > 0 && hyps.size() > config.max_hypotheses) hyps.resize(config.max_hypotheses);

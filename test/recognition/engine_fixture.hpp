@@ -57,15 +57,24 @@ inline std::vector<Eigen::Vector3d> TripletViewDirections() {
   return dirs;
 }
 
+/// Directions within a cone of `half_angle_deg` about straight down (-z): the engine grid's cameras (z = -0.35 m,
+/// 0.25 m apart, 0.55-0.8 m below the part) see the triplet within ~30 deg of -z.
+inline std::vector<Eigen::Vector3d> TripletConeDirections(double half_angle_deg) {
+  std::vector<Eigen::Vector3d> dirs{{0.0, 0.0, -1.0}};
+  const double t = std::tan(half_angle_deg * M_PI / 180.0);
+  for (int a = 0; a < 8; ++a) dirs.emplace_back(t * std::cos(a * M_PI / 4.0), t * std::sin(a * M_PI / 4.0), -1.0);
+  return dirs;
+}
+
 /// The triplet model: an exact virtual scan of sim::MakeOilFilterTriplet from TripletViewDirections(), thinned
 /// to one point per `voxel_m` cell. A full 14-direction scan also holds the plate's top face and the tops of
 /// the filters, which the fused scene never sees (measured, uniform keypoints, match 0.5, seed 1: 14
 /// directions put the best instance 0.99 m off; from below, 0.9 mm and 0.03 deg).
-inline PointCloud TripletModel(double voxel_m) {
+inline PointCloud TripletModel(double voxel_m, const std::vector<Eigen::Vector3d>& dirs = TripletViewDirections()) {
   recognition::VirtualScanConfig vs;
   vs.camera.noise_sigma_at_1m_m = 0.0;
   vs.voxel_m = voxel_m;
-  vs.view_directions = TripletViewDirections();
+  vs.view_directions = dirs;
   return recognition::VirtualScan(sim::MakeOilFilterTriplet(), vs);
 }
 

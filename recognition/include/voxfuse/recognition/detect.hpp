@@ -42,8 +42,16 @@ struct VerificationConfig {
   /// the volume's truncation: model points with no scene point this close are unobserved, not misplaced).
   double cloud_max_distance_m = 0.02;
   double max_score_m = 0.004;           ///< verified: score (mean |SDF| / mean NN distance) at most this [m]
-  double min_surface_fraction = 0.25;   ///< verified: at least this fraction of model points on the surface
+  double min_surface_fraction = 0.5;    ///< verified: at least this fraction of model points on the surface
   float min_weight = 1.0f;              ///< volume: SDF samples need this observation weight
+  /// Volume scenes: a transformed model point whose SDF is above this [m] (with weight >= min_weight) lies in
+  /// space the sensor saw through: it contradicts the map. 0 = half the volume's truncation distance.
+  double free_space_m = 0.0;
+  /// Volume scenes: verified needs at most this fraction of the model points in observed free space. A wrong
+  /// pose usually puts part of the model in front of (or beside) the scene surfaces, where the map is free;
+  /// the true pose only where the model is occluded in the scene (measured on the simulator engine at 5 mm:
+  /// <= ~0.05 true vs >= ~0.2 wrong).
+  double max_free_space_fraction = 0.1;
   int num_threads = 0;                  ///< 0 = OpenMP default (DetectPart passes its own)
 };
 
@@ -75,6 +83,7 @@ struct Instance {
   Pose T_scene_model = Pose::Identity();  ///< maps model points into the scene frame
   double score = 0.0;             ///< mean |SDF| (volume) or mean truncated NN distance (cloud) [m]
   double surface_fraction = 0.0;  ///< model points within near_surface_m of the scene surface
+  double free_space_fraction = 0.0;  ///< volume scenes: model points in observed free space (see VerificationConfig)
   size_t inliers = 0;             ///< RANSAC inliers of the group
   size_t group_size = 0;          ///< correspondences in the geometric-consistency group
   bool verified = false;          ///< passes both verification thresholds
