@@ -43,16 +43,19 @@ TEST_P(DepthSceneTest, MeshAccurateAndSurfaceCovered) {
   ASSERT_GT(mesh.vertices.size(), 1000u);
   const double mean_err = test::MeanVertexErrorVox(mesh, scene, voxel);
   const auto visible = sim::SampleVisibleSurface(scene, cam.camera, poses, 16, cam.max_range_m);
-  const auto samples = test::WellObserved(scene, visible, cam.camera, poses, 75.0, voxel);
+  const auto samples = test::WellObserved(scene, visible, cam.camera, poses, 75.0, voxel, cam.max_range_m);
   const double covered = test::CoveredFraction(volume, samples);
-  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu samples (%zu visible), %.1f B/voxel\n",
-              c.name, mesh.vertices.size(), mean_err, covered, samples.size(), visible.size(),
+  const double mesh_covered = test::MeshCoveredFraction(mesh, samples, voxel);
+  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f (mesh %.4f) of %zu samples (%zu visible), "
+              "%.1f B/voxel\n",
+              c.name, mesh.vertices.size(), mean_err, covered, mesh_covered, samples.size(), visible.size(),
               static_cast<double>(volume.MemoryBytes()) / volume.ActiveVoxelCount());
   EXPECT_LE(mean_err, 0.3);   // issue's bar: mesh within 0.3 voxel of the true surface on average
-  // Issue's bar: 95% of the observed true surface within one voxel of the fused surface. Met on the room;
-  // KNOWN GAP on the engine: 90% measured, the misses are samples whose neighbouring voxels no camera updates
-  // (under investigation), so the engine is held at 0.88 to catch regressions without hiding the gap.
-  EXPECT_GE(covered, c.engine ? 0.88 : 0.95);
+  // Issue's bar: 95% of the observed true surface within one voxel of the mesh, checked both literally
+  // (point-to-triangle distance) and by the stricter TSDF proxy (all 8 stencil voxels observed, |sdf| <= 1 voxel).
+  // Most engine misses left are convex edges, where rays passing beside the edge pull the sdf positive.
+  EXPECT_GE(mesh_covered, 0.95);
+  EXPECT_GE(covered, 0.95);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, DepthSceneTest,
