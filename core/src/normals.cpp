@@ -2,9 +2,9 @@
 #include "voxfuse/core/normals.hpp"
 
 #include "voxfuse/core/error.hpp"
+#include "voxfuse/core/parallel.hpp"
 
 #include <Eigen/Eigenvalues>
-#include <omp.h>
 
 #include <algorithm>
 #include <limits>
@@ -40,7 +40,7 @@ NormalEstimationResult EstimateNormals(PointCloud& cloud, const KdTree& tree, co
   cloud.normals.assign(n, Eigen::Vector3d::Constant(kNaN));
   NormalEstimationResult result;
   result.curvature.assign(n, std::numeric_limits<float>::quiet_NaN());
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   int num_invalid = 0;
 
 #pragma omp parallel num_threads(threads) reduction(+ : num_invalid)

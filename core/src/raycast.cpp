@@ -1,7 +1,7 @@
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/core/raycast.hpp>
 
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +23,7 @@ RaycastImage Raycast(const Volume& volume, const PinholeCamera& camera, const Po
   const double unknown_step_m = std::max(voxel, 0.5 * volume.truncation_m());
   const Eigen::Matrix3d R = T_world_camera.linear();
   const Eigen::Vector3d origin = T_world_camera.translation();
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
 
 #pragma omp parallel num_threads(threads)
   {

@@ -1,6 +1,6 @@
 #include <voxfuse/core/mesh.hpp>
 
-#include <omp.h>
+#include <voxfuse/core/parallel.hpp>
 
 #include <cmath>
 
@@ -16,7 +16,7 @@ PointCloud ExtractSurfacePoints(const Volume& volume, const SurfacePointsConfig&
   // between the front and back truncation bands at occlusion boundaries.
   const float max_jump = static_cast<float>(2.0 * voxel);
   std::vector<PointCloud> per_leaf(leaves.size());
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
 
 #pragma omp parallel num_threads(threads)
   {

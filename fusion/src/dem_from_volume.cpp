@@ -1,6 +1,7 @@
 #include <voxfuse/fusion/dem_from_volume.hpp>
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/fusion/elevation_integration.hpp>
 
 #include <algorithm>
@@ -8,7 +9,6 @@
 #include <tuple>
 #include <vector>
 
-#include <omp.h>
 
 namespace voxfuse {
 namespace {
@@ -36,7 +36,7 @@ ElevationMap DemFromVolume(const Volume& volume, const DemFromVolumeConfig& conf
   leaves.reserve(volume.tsdf().tree().leafCount());
   for (auto it = volume.tsdf().tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
   std::vector<std::vector<Crossing>> per_leaf(leaves.size());
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   const auto n = static_cast<long long>(leaves.size());
 #pragma omp parallel num_threads(threads)
   {

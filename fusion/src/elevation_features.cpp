@@ -1,13 +1,13 @@
 #include <voxfuse/fusion/elevation_features.hpp>
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
 
-#include <omp.h>
 
 namespace voxfuse {
 namespace {
@@ -82,7 +82,7 @@ std::vector<TerrainFeatures> ComputeTerrainFeatures(const ElevationMap& map, con
   std::vector<TerrainFeatures> out(map.size());
   const auto n = static_cast<long long>(map.size());
   const int threads = config.num_threads > 0 ? config.num_threads : 0;
-#pragma omp parallel for schedule(dynamic, 512) num_threads(threads > 0 ? threads : omp_get_max_threads())
+#pragma omp parallel for schedule(dynamic, 512) num_threads(ThreadCount(threads))
   for (long long q = 0; q < n; ++q) out[q] = TerrainFeaturesAt(map, map.keys()[q], config);
   return out;
 }

@@ -1,5 +1,6 @@
 // Virtual depth camera: exact ray casting of a Scene plus Kinect-like depth noise.
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/sim/sensors.hpp>
 
 #include "random.hpp"
@@ -20,7 +21,7 @@ DepthImage RenderDepth(const Scene& scene, const DepthCameraConfig& config, cons
   const Eigen::Vector3d origin = T_world_camera.translation();
   const Eigen::Matrix3d R = T_world_camera.linear();
   const bool noisy = config.noise_sigma_at_1m_m > 0.0;
-#pragma omp parallel for num_threads(detail::ThreadCount(config.num_threads)) schedule(dynamic, 4)
+#pragma omp parallel for num_threads(ThreadCount(config.num_threads)) schedule(dynamic, 4)
   for (int v = 0; v < cam.height; ++v) {
     // One stream per row: the image does not depend on the thread count or the schedule.
     auto rng = detail::RowGenerator(config.seed, frame_index, static_cast<std::uint32_t>(v));

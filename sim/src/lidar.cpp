@@ -1,5 +1,6 @@
 // Virtual spinning lidar: beams x azimuth steps of exact ray casts with Gaussian range noise.
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/sim/sensors.hpp>
 
 #include "random.hpp"
@@ -20,7 +21,7 @@ PointCloud ScanLidar(const Scene& scene, const LidarConfig& config, const Pose& 
   const Eigen::Vector3d origin = T_world_sensor.translation();
   const Eigen::Matrix3d R = T_world_sensor.linear();
   std::vector<std::vector<Eigen::Vector3d>> rows(config.beams);  // per beam, merged in beam order
-#pragma omp parallel for num_threads(detail::ThreadCount(config.num_threads)) schedule(dynamic, 1)
+#pragma omp parallel for num_threads(ThreadCount(config.num_threads)) schedule(dynamic, 1)
   for (int b = 0; b < config.beams; ++b) {
     auto rng = detail::RowGenerator(config.seed, frame_index, static_cast<std::uint32_t>(b));
     std::normal_distribution<double> normal(0.0, 1.0);

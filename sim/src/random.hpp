@@ -1,8 +1,6 @@
 // Internal: reproducible per-row random streams, independent of the thread that renders the row.
 #pragma once
 
-#include <omp.h>
-
 #include <cstdint>
 #include <random>
 
@@ -21,7 +19,5 @@ inline std::mt19937_64 RowGenerator(std::uint32_t seed, std::uint32_t frame, std
   const std::uint64_t key = Mix64(Mix64(Mix64(seed) ^ frame) ^ (static_cast<std::uint64_t>(row) << 1));
   return std::mt19937_64(key);
 }
-
-inline int ThreadCount(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
 }  // namespace voxfuse::sim::detail
