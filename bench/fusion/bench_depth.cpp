@@ -40,6 +40,7 @@ BENCHMARK(BM_Voxfuse_Depth)
     ->ArgNames({"voxel_mm", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
+    ->MeasureProcessCPUTime()  // CPU column = all threads of the process: robust to other jobs on the machine
     ->MinTime(1.0);
 
 }  // namespace

@@ -78,6 +78,7 @@ BENCHMARK(BM_Open3D_Depth)
     ->ArgNames({"voxel_mm", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
+    ->MeasureProcessCPUTime()  // CPU column = all threads of the process: robust to other jobs on the machine
     ->MinTime(1.0);
 
 }  // namespace

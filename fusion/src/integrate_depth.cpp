@@ -27,49 +27,72 @@ struct DepthKernel {
   double voxel = 0;
 
   /// Updates every voxel of leaf slot i that the image observes; returns the number of updates.
+  /// Per row of 8 voxels along z: a branch-free projection pass (vectorisable) gives each voxel its pixel
+  /// (or -1), then a scalar pass updates the voxels in band. Kernel fields are copied to locals so that the
+  /// stores into the leaf buffers cannot force them to be reloaded.
   size_t Run(fusion_detail::LeafBatch& batch, size_t i) const {
     const openvdb::Coord& o = batch.origin(i);
     const Eigen::Vector3f base =
         (R_cw * (Eigen::Vector3d(o.x(), o.y(), o.z()) * voxel) + t_cw).cast<float>();
-    const Eigen::Vector3f ax = R_cw_vs.col(0), ay = R_cw_vs.col(1), az = R_cw_vs.col(2);
+    const float ax[3] = {R_cw_vs(0, 0), R_cw_vs(1, 0), R_cw_vs(2, 0)};
+    const float ay[3] = {R_cw_vs(0, 1), R_cw_vs(1, 1), R_cw_vs(2, 1)};
+    const float az[3] = {R_cw_vs(0, 2), R_cw_vs(1, 2), R_cw_vs(2, 2)};
+    const float* const dimg = depth;
+    const std::uint8_t* const rgb_img = rgb;
+    const float kfx = fx, kfy = fy, kcx = cx + 0.5f, kcy = cy + 0.5f;
+    const float w_f = static_cast<float>(width), h_f = static_cast<float>(height);
+    const int w_i = width;
+    const float dmin = min_depth, dmax = max_depth, tr = trunc, wmax = max_weight;
+    const Weighting weighting_mode = weighting;
     fusion_detail::LeafView view;
     bool have_leaf = false;
     size_t updates = 0;
+    alignas(32) float px[kLeafDim], py[kLeafDim], pz[kLeafDim], ok[kLeafDim];
+    alignas(32) int pix[kLeafDim];
     for (int x = 0; x < kLeafDim; ++x) {
       for (int y = 0; y < kLeafDim; ++y) {
-        Eigen::Vector3f p = base + static_cast<float>(x) * ax + static_cast<float>(y) * ay;
+        const float rx = base.x() + x * ax[0] + y * ay[0];
+        const float ry = base.y() + x * ax[1] + y * ay[1];
+        const float rz = base.z() + x * ax[2] + y * ay[2];
+        bool any = false;
+        for (int z = 0; z < kLeafDim; ++z) {
+          px[z] = rx + z * az[0], py[z] = ry + z * az[1], pz[z] = rz + z * az[2];
+          const float zz = pz[z] > 1e-4f ? pz[z] : 1.0f;
+          const float inv_z = 1.0f / zz;
+          const float uf = kfx * px[z] * inv_z + kcx, vf = kfy * py[z] * inv_z + kcy;
+          const bool in = pz[z] > 1e-4f && uf >= 0.0f && vf >= 0.0f && uf < w_f && vf < h_f;
+          ok[z] = in ? 1.0f : 0.0f;
+          pix[z] = in ? static_cast<int>(vf) * w_i + static_cast<int>(uf) : 0;
+          any |= in;
+        }
+        if (!any) continue;
         const openvdb::Index row = static_cast<openvdb::Index>((x << 6) | (y << 3));
-        for (int z = 0; z < kLeafDim; ++z, p += az) {
-          if (p.z() <= 1e-4f) continue;
-          const float inv_z = 1.0f / p.z();
-          const float uf = fx * p.x() * inv_z + cx + 0.5f, vf = fy * p.y() * inv_z + cy + 0.5f;
-          if (!(uf >= 0.0f && vf >= 0.0f && uf < static_cast<float>(width) && vf < static_cast<float>(height)))
-            continue;
-          const size_t pix = static_cast<size_t>(static_cast<int>(vf)) * width + static_cast<int>(uf);
-          const float d = depth[pix];
-          if (!(d >= min_depth && d <= max_depth)) continue;  // also rejects 0, NaN, Inf
-          const float dz = d - p.z();
+        for (int z = 0; z < kLeafDim; ++z) {
+          if (ok[z] == 0.0f) continue;
+          const float d = dimg[pix[z]];
+          if (!(d >= dmin && d <= dmax)) continue;  // also rejects 0, NaN, Inf
+          const float dz = d - pz[z];
           // Along-ray sdf = dz * |p| / z with |p| / z >= 1: cheap tests before the square root.
-          if (dz < -trunc) continue;
-          float sdf = trunc;
-          if (dz > trunc) {
-            if (p.z() < min_depth) continue;  // free space is only cleared from min_depth on
+          if (dz < -tr) continue;
+          float sdf = tr;
+          if (dz > tr) {
+            if (pz[z] < dmin) continue;  // free space is only cleared from min_depth on
           } else {
-            sdf = dz * std::sqrt(p.squaredNorm()) * inv_z;
-            if (sdf < -trunc) continue;
-            sdf = std::min(sdf, trunc);
+            sdf = dz * std::sqrt(px[z] * px[z] + py[z] * py[z] + pz[z] * pz[z]) / pz[z];
+            if (sdf < -tr) continue;
+            sdf = std::min(sdf, tr);
           }
-          const float w = fusion_detail::SampleWeight(weighting, sdf, trunc);
+          const float w = fusion_detail::SampleWeight(weighting_mode, sdf, tr);
           if (w <= 0.0f) continue;
           if (!have_leaf) view = fusion_detail::MakeView(batch.Acquire(i)), have_leaf = true;
           float rgb_f[3];
           const float* rgb_ptr = nullptr;
-          if (rgb) {
-            const std::uint8_t* c = rgb + pix * 3;
+          if (rgb_img) {
+            const std::uint8_t* c = rgb_img + static_cast<size_t>(pix[z]) * 3;
             rgb_f[0] = c[0] / 255.0f, rgb_f[1] = c[1] / 255.0f, rgb_f[2] = c[2] / 255.0f;
             rgb_ptr = rgb_f;
           }
-          fusion_detail::UpdateVoxel(view, row | static_cast<openvdb::Index>(z), sdf, w, max_weight, rgb_ptr);
+          fusion_detail::UpdateVoxel(view, row | static_cast<openvdb::Index>(z), sdf, w, wmax, rgb_ptr);
           ++updates;
         }
       }
