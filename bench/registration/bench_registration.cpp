@@ -164,6 +164,9 @@ IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
   c.max_correspondence_distance_m = 1.0;
   c.final_correspondence_distance_m = 0.25;
   c.plane_objective = objective;
+  c.coarse_stride_per_relax = 1.0;  // the 0.5 m stage on every 2nd source point, the 1 m stage on every 4th
+  c.translation_eps_m = 1e-4;       // stop at 0.1 mm / 1e-4 rad updates: 100x below the references' disagreement
+  c.rotation_eps_rad = 1e-4;
   c.num_threads = threads;
   return c;
 }

@@ -28,6 +28,7 @@ void Validate(const IcpConfig& c) {
   Require(c.kernel.scale_m >= 0.0, "IcpConfig.kernel.scale_m must not be negative");
   Require(c.source_voxel_m >= 0.0, "IcpConfig.source_voxel_m must not be negative");
   Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
+  Require(c.coarse_stride_per_relax > 0.0, "IcpConfig.coarse_stride_per_relax must be positive");
   Require(c.plane_epsilon > 0.0 && c.plane_epsilon <= 1.0, "IcpConfig.plane_epsilon must be in (0, 1]");
 }
 
@@ -145,7 +146,7 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
     // Coarse stages only need to bring the next stage into its basin: their thresholds grow with the distance.
     const double relax = distance / final_distance;
     // ... and use every stride-th source point (coarse-to-fine over points too); the last stages use all.
-    const size_t stride = static_cast<size_t>(std::clamp(static_cast<int>(0.5 * relax), 1, 8));
+    const size_t stride = static_cast<size_t>(std::clamp(static_cast<int>(config.coarse_stride_per_relax * relax), 1, 8));
     const size_t count = (src.size() + stride - 1) / stride;
     matches.assign(count, -1);
     converged = false;
@@ -153,8 +154,10 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256) if (threads > 1)
 #endif
-      for (long i = 0; i < static_cast<long>(count); ++i)
-        matches[static_cast<size_t>(i)] = tree.Nearest(T * src[static_cast<size_t>(i) * stride], distance, nullptr);
+      for (long i = 0; i < static_cast<long>(count); ++i) {
+        const Eigen::Vector3d q = T * src[static_cast<size_t>(i) * stride];
+        matches[static_cast<size_t>(i)] = tree.Nearest(q, distance, nullptr);
+      }
       prepare(matches);
       last = BuildLinearSystem(
           count, config.num_threads, [] { return 0; },

@@ -3,6 +3,7 @@
 
 #include <voxfuse/io/point_cloud_io.hpp>
 #include <voxfuse/io/trajectory_io.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/icp.hpp>
 
 #include <gtest/gtest.h>
@@ -76,6 +77,36 @@ TEST(IcpRealData, LidarPairMatchesReferenceRelativePose) {
   std::cout << "lidar: " << et * 100 << " cm, " << er << " deg, " << r.iterations << " iterations\n";
   EXPECT_LT(et, 0.02);  // the bar against the (GICP-derived) reference: 2 cm
   EXPECT_LT(er, 0.2);   // and 0.2 degree
+}
+
+TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
+  // The inputs and settings of bench_registration's headline rows: both scans cropped at 1.5 m from the sensor
+  // (ego returns) and voxel-downsampled at 0.1 m, then point-to-plane and plane-to-plane from identity.
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const auto load = [](const std::string& file) {
+    const PointCloud raw = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/" + file));
+    PointCloud cropped;
+    for (const Eigen::Vector3d& p : raw.points)
+      if (p.norm() >= 1.5) cropped.points.push_back(p);
+    return VoxelDownsample(cropped, 0.1);
+  };
+  const PointCloud target = load("251370668.pcd"), source = load("251371071.pcd");
+  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
+  for (PlaneObjective objective : {PlaneObjective::kPointToPlane, PlaneObjective::kPlaneToPlane}) {
+    IcpConfig c;
+    c.max_correspondence_distance_m = 1.0;
+    c.final_correspondence_distance_m = 0.25;
+    c.plane_objective = objective;
+    c.coarse_stride_per_relax = 1.0;
+    c.translation_eps_m = c.rotation_eps_rad = 1e-4;
+    const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
+    const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+    const double er = RotationErrorDeg(r.T_target_source, T_reference);
+    std::cout << "lidar (bench inputs): " << et * 100 << " cm, " << er << " deg\n";
+    // The bar (2 cm / 0.2 deg); PCL GICP on the same inputs lands 1.7 cm / 0.24 deg from the reference.
+    EXPECT_LT(et, 0.02);
+    EXPECT_LT(er, 0.2);
+  }
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ enum class PlaneObjective {
 struct IcpConfig {
   /// Correspondences farther apart than this are dropped [m]. ICP starts here and, each time it converges,
   /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance). A stage at distance
-  /// d uses every clamp(d / (2 final), 1, 8)-th source point and convergence thresholds scaled by d / final.
+  /// d uses every clamp(floor(coarse_stride_per_relax d / final), 1, 8)-th source point and convergence thresholds scaled by d / final.
   double max_correspondence_distance_m = 0.5;
   double final_correspondence_distance_m = 0.0;  ///< 0 = same as max (a single stage) [m]
   int max_iterations = 50;                        ///< Gauss-Newton steps per stage
@@ -32,6 +32,9 @@ struct IcpConfig {
   PlaneObjective plane_objective = PlaneObjective::kPointToPlane;  ///< IcpPointToPlane's residual
   /// kPlaneToPlane: covariance eigenvalue along the normal relative to the in-plane ones (GICP's epsilon).
   double plane_epsilon = 1e-3;
+  /// Source stride of a stage at distance d: clamp(floor(coarse_stride_per_relax * d / final), 1, 8); 0.5 keeps
+  /// every point down to twice the final distance, 1 thins the stage at twice the final distance too.
+  double coarse_stride_per_relax = 0.5;
 };
 
 /// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target).
