@@ -155,7 +155,8 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
 
   size_t updates = 0, touched = 0;
   const long long n = static_cast<long long>(batch.size());
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : updates, touched)
+// Leaves are disjoint, so any schedule gives the same result; dynamic keeps both threads busy on a loaded machine.
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 32) reduction(+ : updates, touched)
   for (long long i = 0; i < n; ++i) {
     const size_t u = k.Run(batch, static_cast<size_t>(i));
     updates += u;
