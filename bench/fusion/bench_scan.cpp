@@ -1,8 +1,12 @@
-// voxfuse IntegrateScan on ~130k-point simulated lidar scans, against a per-ray stepping reference that
-// updates each voxel through OpenVDB accessors (the VDBFusion-style baseline the issue quotes).
+// voxfuse IntegrateScan (projective: range image + leaf update) on ~100k-point simulated lidar scans, against a
+// serial per-ray stepping reference that updates each voxel through OpenVDB accessors (the VDBFusion-style
+// baseline the issue quotes), in the same binary: threads:0 rows.
 #include <voxfuse/fusion/integrate.hpp>
 
 #include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <memory>
 
 #include "bench_frames.hpp"
 
@@ -43,7 +47,8 @@ void BM_Scan(benchmark::State& state) {
   const double trunc = voxel == 0.1 ? 0.3 : kTruncVoxels * voxel;  // the issue's lidar setting: 10 cm / 30 cm
   ScanIntegrationConfig config;
   config.num_threads = static_cast<int>(state.range(1));
-  size_t updates = 0;
+  size_t updates = 0, leaves = 0;
+  double bytes_per_voxel = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     auto volume = std::make_unique<Volume>(VolumeConfig{voxel, trunc});
@@ -51,10 +56,13 @@ void BM_Scan(benchmark::State& state) {
     for (size_t s = 0; s < scans.points_sensor.size(); ++s) {
       if (config.num_threads == 0)
         StepRays(*volume, scans.points_sensor[s], scans.T_world_sensor[s]);
-      else
-        updates += IntegrateScan(*volume, scans.points_sensor[s], scans.T_world_sensor[s], config).voxel_updates;
+      else {
+        const IntegrationStats stats = IntegrateScan(*volume, scans.points_sensor[s], scans.T_world_sensor[s], config);
+        updates += stats.voxel_updates, leaves += stats.leaves_touched;
+      }
     }
     state.PauseTiming();
+    bytes_per_voxel = static_cast<double>(volume->MemoryBytes()) / std::max<size_t>(1, volume->ActiveVoxelCount());
     volume.reset();
     state.ResumeTiming();
   }
@@ -62,6 +70,8 @@ void BM_Scan(benchmark::State& state) {
   state.counters["scans/s"] = benchmark::Counter(n * scans.points_sensor.size(), benchmark::Counter::kIsRate);
   state.counters["points/s"] = benchmark::Counter(n * scans.points, benchmark::Counter::kIsRate);
   state.counters["voxel_updates/s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  state.counters["bytes/voxel"] = bytes_per_voxel;
+  state.counters["leaves/scan"] = static_cast<double>(leaves) / (n * scans.points_sensor.size());
   state.counters["points/scan"] = static_cast<double>(scans.points) / scans.points_sensor.size();
 }
 BENCHMARK(BM_Scan)

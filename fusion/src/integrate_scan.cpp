@@ -52,7 +52,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   fusion_detail::RequireReachInRange(fn, volume, T_world_sensor,
                                      far + volume.truncation_m() + 2.0 * fusion_detail::kLeafDim * volume.voxel_size_m());
   // Read-only up to here: a thrown error leaves the volume untouched.
-  const fusion_detail::SphericalImage image =
+  fusion_detail::SphericalImage image =
       fusion_detail::BinScan(points_sensor.points, valid, beams_rad, config.azimuth_resolution_deg * M_PI / 180.0,
                              color ? &points_sensor.colors : nullptr, threads);
   const IntegrationStats fused = fusion_detail::FuseSpherical(volume, image, T_world_sensor, fusion_detail::FuseParamsOf(config));

@@ -1,6 +1,7 @@
 #include "range_image.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace voxfuse::fusion_detail {
 
@@ -34,6 +35,42 @@ void SphericalImage::BuildLut() {
     const size_t r = static_cast<size_t>(it - row_el_lo.begin()) - 1;
     if (el < row_el_hi[r]) lut[c] = static_cast<std::int16_t>(r);
   }
+}
+
+}  // namespace voxfuse::fusion_detail
+
+namespace voxfuse::fusion_detail {
+
+void SphericalImage::ComputeNeighbourBounds(int num_threads) {
+  const size_t bins = static_cast<size_t>(rows) * cols;
+  std::vector<float> row_min(bins), row_max(bins);
+  // Pass 1: along columns (+-2, wrapping on a full circle); pass 2: across rows (+-1). Min / max only, so the
+  // result does not depend on the thread count.
+#pragma omp parallel for num_threads(num_threads) schedule(static)
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      float lo = INFINITY, hi = -INFINITY;
+      for (int dc = -2; dc <= 2; ++dc) {
+        int cc = c + dc;
+        if (full_circle) {
+          cc = (cc % cols + cols) % cols;
+        } else if (cc < 0 || cc >= cols) {
+          continue;
+        }
+        const float m = range[static_cast<size_t>(r) * cols + cc];
+        if (m > 0.0f) lo = std::min(lo, m), hi = std::max(hi, m);
+      }
+      row_min[static_cast<size_t>(r) * cols + c] = lo, row_max[static_cast<size_t>(r) * cols + c] = hi;
+    }
+  }
+  nb_min.assign(bins, INFINITY), nb_max.assign(bins, -INFINITY);
+#pragma omp parallel for num_threads(num_threads) schedule(static)
+  for (int r = 0; r < rows; ++r)
+    for (int rr = std::max(0, r - 1); rr <= std::min(rows - 1, r + 1); ++rr)
+      for (int c = 0; c < cols; ++c) {
+        const size_t i = static_cast<size_t>(r) * cols + c, j = static_cast<size_t>(rr) * cols + c;
+        nb_min[i] = std::min(nb_min[i], row_min[j]), nb_max[i] = std::max(nb_max[i], row_max[j]);
+      }
 }
 
 }  // namespace voxfuse::fusion_detail

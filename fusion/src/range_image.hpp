@@ -40,6 +40,12 @@ struct SphericalImage {
   bool full_circle = true;
   float period_cols = 0.0f;  ///< columns per revolution, 2 pi / |az_step| (used when !full_circle)
   float max_range = 0.0f;  ///< largest range of any bin [m]
+  /// Smallest / largest range of the returns within 1 row and 2 columns of each bin (+inf / -inf when none;
+  /// 2 columns because neighbouring rows have their own phase, shifting their columns by up to one):
+  /// filled by ComputeNeighbourBounds().
+  std::vector<float> nb_min, nb_max;
+
+  void ComputeNeighbourBounds(int num_threads);
 
   /// Where a sensor-frame voxel centre at range r (> 0) falls: its row and column, or (beyond the outer rows
   /// or a sector's columns) the edge bin when within `reach` [rad] of it; row = -1 when neither.
@@ -77,25 +83,24 @@ struct SphericalImage {
     return p;
   }
 
-  /// Among the bins near p's (up to 8 rows and columns either side) whose area lies within `reach` [rad] of the
+  /// Among the bins near p's (one row and two columns either side) whose area lies within `reach` [rad] of the
   /// voxel's direction and whose return puts the voxel (range r) within +-trunc: the nearest (ties: lowest
   /// bin), or -1. These are the beams that cross the voxel's cell.
   long long NearestInBand(const Projection& p, float reach, float r, float trunc) const {
     long long best = -1;
     float best_d2 = reach * reach;
-    constexpr int kMaxSpan = 8;
-    for (int dr = -kMaxSpan; dr <= kMaxSpan; ++dr) {
-      const int rr = p.row + dr;
-      if (rr < 0 || rr >= rows) continue;
+    // The window: one row and two columns either side (neighbouring rows' phases shift their columns by up
+    // to one). Its precomputed range bounds rule most voxels out at once.
+    const size_t own = static_cast<size_t>(p.row) * cols + p.col;
+    if (!(r >= nb_min[own] - trunc && r <= nb_max[own] + trunc)) return -1;
+    const int r0 = std::max(0, p.row - 1), r1 = std::min(rows - 1, p.row + 1);
+    const int span = 2;
+    for (int rr = r0; rr <= r1; ++rr) {
       const float lo = row_el_lo[static_cast<size_t>(rr)], hi = row_el_hi[static_cast<size_t>(rr)];
       const float de = p.el < lo ? lo - p.el : (p.el > hi ? p.el - hi : 0.0f);
-      if (de * de > best_d2) {
-        if (dr > 0) break;
-        continue;
-      }
+      if (de * de > best_d2) continue;
       float pos = 0.0f;
       ColumnPosition(p.az, rr, &pos);
-      const int span = std::min(kMaxSpan, static_cast<int>(reach / std::max(p.col_rad, 1e-9f)) + 1);
       const int c0 = static_cast<int>(std::floor(pos + 0.5f));
       for (int dc = -span; dc <= span; ++dc) {
         int cc = c0 + dc;
@@ -103,7 +108,7 @@ struct SphericalImage {
         const float d2 = de * de + dcol * dcol;
         if (d2 > best_d2) continue;
         if (full_circle) {
-          cc = (cc % cols + cols) % cols;
+          cc = Wrap(cc);
         } else if (cc < 0 || cc >= cols) {
           continue;
         }
@@ -131,15 +136,21 @@ struct SphericalImage {
     return fc;
   }
 
+  /// Column index modulo cols, without a division for indices within one revolution of [0, cols).
+  int Wrap(int c) const {
+    if (c < 0) c += cols;
+    if (c >= cols) c -= cols;
+    if (c < 0 || c >= cols) c = (c % cols + cols) % cols;
+    return c;
+  }
+
   /// Column of azimuth `az` [rad] in `row`, or -1 beyond a sector's columns; `pos` = position in columns
   /// (column c covers [c - 0.5, c + 0.5)), unwrapped to the sector's revolution.
   int Column(float az, int row, float* pos) const {
     float fc = (az - row_az0[static_cast<size_t>(row)]) * inv_az_step + 0.5f;
     if (full_circle) {
-      const float f = std::floor(fc);
       *pos = fc - 0.5f;
-      int col = static_cast<int>(f) % cols;
-      return col < 0 ? col + cols : col;
+      return Wrap(static_cast<int>(std::floor(fc)));
     }
     fc -= period_cols * std::floor(fc / period_cols);  // the revolution starting half a column before column 0
     // Beyond the last column: closer to column 0 going backwards? Report a signed position for the edge test.

@@ -53,19 +53,27 @@ std::vector<openvdb::Coord> MarkLeaves(const SphericalImage& img, const Pose& T_
   std::vector<std::vector<openvdb::Coord>> per_thread(static_cast<size_t>(threads));
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d o = T_world_sensor.translation();
-  const double inv_vs = 1.0 / vs, chunk = 2.0 * kLeafDim * vs;
+  const double inv_vs = 1.0 / vs, chunk = 0.5 * kLeafDim * vs;  // short chunks keep the boxes tight
   const double lateral = LateralReach(vs) * 1.01;  // voxels may take an adjacent bin within this distance
+  // Bin centre directions by angle addition: per-row elevation and phase, per-column azimuth offset.
+  std::vector<double> col_cos(static_cast<size_t>(img.cols)), col_sin(static_cast<size_t>(img.cols));
+  for (int c = 0; c < img.cols; ++c) {
+    col_cos[static_cast<size_t>(c)] = std::cos(c * static_cast<double>(img.az_step));
+    col_sin[static_cast<size_t>(c)] = std::sin(c * static_cast<double>(img.az_step));
+  }
 #pragma omp parallel num_threads(threads)
   {
     LeafMarker marker(per_thread[static_cast<size_t>(omp_get_thread_num())]);
 #pragma omp for schedule(static)
     for (int row = 0; row < img.rows; ++row) {
+      double half = 0.0;
+      const Eigen::Vector3d d0 = img.BinCentre(row, 0, &half);  // column 0: cos(el) (cos az0, sin az0), sin(el)
+      const double cos_h = std::cos(std::min(half, 1.5)), sin_h = std::sin(std::min(half, 1.5));
       for (int col = 0; col < img.cols; ++col) {
         const float range = img.range[static_cast<size_t>(row) * img.cols + col];
         if (!(range > 0.0f)) continue;
-        double half = 0.0;
-        const Eigen::Vector3d d = R * img.BinCentre(row, col, &half);
-        const double cos_h = std::cos(std::min(half, 1.5)), sin_h = std::sin(std::min(half, 1.5));
+        const double cc = col_cos[static_cast<size_t>(col)], cs = col_sin[static_cast<size_t>(col)];
+        const Eigen::Vector3d d = R * Eigen::Vector3d(d0.x() * cc - d0.y() * cs, d0.y() * cc + d0.x() * cs, d0.z());
         const double t1 = range + trunc;
         const double t0 = p.space_carving ? std::min<double>(p.min_range_m, range - trunc) : range - trunc;
         for (double a = std::max(0.0, t0); a < t1; a += chunk) {
@@ -158,12 +166,13 @@ void RequireReachInRange(const std::string& fn, const Volume& volume, const Pose
               " m from the sensor)");
 }
 
-IntegrationStats FuseSpherical(Volume& volume, const SphericalImage& image, const Pose& T_world_sensor,
+IntegrationStats FuseSpherical(Volume& volume, SphericalImage& image, const Pose& T_world_sensor,
                                const SphericalFuseParams& params) {
   IntegrationStats stats;
   const double vs = volume.voxel_size_m(), trunc = volume.truncation_m();
   std::vector<openvdb::Coord> origins = MarkLeaves(image, T_world_sensor, vs, trunc, params);
   if (origins.empty()) return stats;
+  image.ComputeNeighbourBounds(params.num_threads);
   const bool with_color = !image.rgb.empty();
   if (with_color) volume.EnableColor();
   LeafBatch batch(volume, std::move(origins), with_color);

@@ -36,8 +36,8 @@ inline SphericalFuseParams FuseParamsOf(const ScanIntegrationConfig& config) {
 /// [range - truncation, range + truncation] (with carving: [min_range, range + truncation]), then updates
 /// every voxel of those leaves in parallel with the projective SDF (bin range - voxel range), clamped to
 /// +truncation in carved free space and skipped below -truncation. Colour when image.rgb is filled.
-/// The caller has checked that sensor + (image.max_range + truncation + one leaf) stays in the index range.
-IntegrationStats FuseSpherical(Volume& volume, const SphericalImage& image, const Pose& T_world_sensor,
+/// Fills image.nb_min / nb_max. The caller has checked that sensor + (image.max_range + truncation + one leaf) stays in the index range.
+IntegrationStats FuseSpherical(Volume& volume, SphericalImage& image, const Pose& T_world_sensor,
                                const SphericalFuseParams& params);
 
 /// Throws voxfuse::Error (naming `fn`) when a sphere of radius `reach_m` about the sensor leaves the index range.

@@ -30,10 +30,14 @@ struct ScanIntegrationConfig {
 /// columns = azimuth bins, see the config), keeping the nearest return of each bin (of several returns of one
 /// beam direction the first surface wins; farther ones would carve through it). The 8^3 leaves that a bin's
 /// band [range - truncation, range + truncation] can reach (with space_carving: [min_range, range +
-/// truncation]) are allocated, and every voxel of them whose centre projects into a non-empty bin is updated in
-/// parallel with sdf = (bin range) - (voxel range), i.e. along the voxel's ray: skipped below -truncation,
-/// skipped above +truncation unless carving (then +truncation, from min_range on). Weighted running average
-/// with the weight capped at max_weight (and colour when asked). Voxels never updated stay inactive.
+/// truncation]) are allocated, and every voxel of them is projected into the image (in parallel over leaves)
+/// and updated with sdf = (bin range) - (voxel range), i.e. along the voxel's ray, from its own bin when that
+/// puts it within +-truncation, else from the nearest bin (one row or two columns away at most) within half a
+/// voxel diagonal of its centre that does (a beam crossing its cell: keeps silhouettes and the edges of the
+/// field of view observed); failing both it
+/// is skipped (occluded or unobserved), or with carving set to +truncation when its own bin sees it as free
+/// space beyond min_range. Weighted running average with the weight capped at max_weight (and colour when
+/// asked). Voxels never updated stay inactive.
 /// Deterministic: the result does not depend on num_threads.
 /// @throw voxfuse::Error (before anything is written) on invalid parameters or pose, or when a point or the
 /// sensor lies beyond the volume's index range.
