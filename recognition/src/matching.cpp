@@ -181,6 +181,8 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
   const float margin = 1e-4f;
 
   std::vector<Correspondence> per_scene(scene.count);
+  const size_t k_extra = static_cast<size_t>(std::max(1, config.max_matches_per_scene) - 1);
+  std::vector<std::vector<Correspondence>> extra(k_extra > 0 ? scene.count : 0);
   std::vector<char> keep(scene.count, 0);
   const long long block = 64;
   const long long blocks = (static_cast<long long>(scene.count) + block - 1) / block;
@@ -213,11 +215,41 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
         per_scene[r] = {best_nn.index, r, best_nn.squared_distance};
         keep[r] = 1;
       }
+      if (k_extra > 0 && keep[r]) {
+        // The next k_extra nearest: exact re-score of every candidate within the margin of the k-th approximate
+        // distance, sorted by (distance, model index).
+        std::vector<std::pair<float, Eigen::Index>> approx;
+        for (Eigen::Index m = 0; m < col.size(); ++m) {
+          const float a = model_norm2[m] + q2 - 2.0f * col[m];
+          if (a < config.max_squared_distance + margin) approx.push_back({a, m});
+        }
+        const size_t want = std::min(approx.size(), k_extra + 1);
+        if (want == 0) continue;
+        std::nth_element(approx.begin(), approx.begin() + (want - 1), approx.end());
+        const float bound = approx[want - 1].first + margin;
+        std::vector<std::pair<float, size_t>> exact;
+        for (const auto& [a, m] : approx) {
+          if (a > bound) continue;
+          const float* row = model.Row(valid_model[m]);
+          float d2 = 0.0f;
+          for (size_t k = 0; k < dim; ++k) {
+            const float diff = row[k] - q[k];
+            d2 += diff * diff;
+          }
+          if (d2 < config.max_squared_distance) exact.push_back({d2, valid_model[m]});
+        }
+        std::sort(exact.begin(), exact.end());
+        for (size_t e = 1; e < exact.size() && e <= k_extra; ++e)  // exact[0] is best_nn
+          extra[r].push_back({exact[e].second, r, exact[e].first});
+      }
     }
   }
   std::vector<Correspondence> out;
-  for (size_t s = 0; s < scene.count; ++s)
-    if (keep[s]) out.push_back(per_scene[s]);
+  for (size_t s = 0; s < scene.count; ++s) {
+    if (!keep[s]) continue;
+    out.push_back(per_scene[s]);
+    if (k_extra > 0) out.insert(out.end(), extra[s].begin(), extra[s].end());
+  }
   return out;
 }
 

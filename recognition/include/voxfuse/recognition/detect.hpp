@@ -50,8 +50,8 @@ struct VerificationConfig {
   /// Volume scenes: verified needs at most this fraction of the model points in observed free space. A wrong
   /// pose usually puts part of the model in front of (or beside) the scene surfaces, where the map is free;
   /// the true pose only where the model is occluded in the scene (measured on the simulator engine at 5 mm:
-  /// <= ~0.05 true vs >= ~0.2 wrong).
-  double max_free_space_fraction = 0.1;
+  /// ~0.01 true vs 0.1 and more for wrong poses).
+  double max_free_space_fraction = 0.05;
   int num_threads = 0;                  ///< 0 = OpenMP default (DetectPart passes its own)
 };
 

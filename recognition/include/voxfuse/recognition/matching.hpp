@@ -55,6 +55,10 @@ struct MatchConfig {
   /// Accept a pair when its squared descriptor distance is below this. 0.25 is PCL's tutorial value for
   /// unit-norm SHOT (a distance of 0.5).
   float max_squared_distance = 0.25f;
+  /// Keep up to this many nearest model descriptors per scene descriptor (each below the threshold), so a
+  /// keypoint whose true counterpart is the 2nd or 3rd nearest still contributes it; grouping sorts them out.
+  /// 1 = plain nearest neighbour (PCL's tutorial).
+  int max_matches_per_scene = 1;
   int num_threads = 0;  ///< 0 = OpenMP default; 1 = serial reference path
 };
 
