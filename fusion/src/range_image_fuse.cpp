@@ -18,12 +18,19 @@ inline double LateralReach(double vs) { return 0.5 * std::sqrt(3.0) * vs; }
 
 inline int FloorDiv8(long long v) { return static_cast<int>(v >= 0 ? v / 8 : -((-v + 7) / 8)); }
 
-/// Per-thread list of leaf origins with a small cache that drops repeats of the last few leaves.
+/// A marked leaf and the range interval [lo, hi] (from the sensor) of the bands that reach it: no voxel outside
+/// it can be in any of those bins' bands, so the kernel skips it before projecting.
+struct MarkedLeaf {
+  openvdb::Coord origin;
+  float lo_m, hi_m;
+};
+
+/// Per-thread list of marked leaves with a small cache that merges repeats of the last few leaves.
 class LeafMarker {
  public:
-  explicit LeafMarker(std::vector<openvdb::Coord>& out) : out_(out) { recent_.fill(openvdb::Coord::max()); }
-  /// Every leaf whose voxel-centre box meets the world box [lo, hi].
-  void Box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double inv_vs) {
+  explicit LeafMarker(std::vector<MarkedLeaf>& out) : out_(out) { recent_.fill({openvdb::Coord::max(), 0}); }
+  /// Every leaf whose voxel-centre box meets the world box [lo, hi], with the band's range interval.
+  void Box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double inv_vs, float band_lo_m, float band_hi_m) {
     std::array<int, 3> l0, l1;
     for (int k = 0; k < 3; ++k) {
       l0[k] = FloorDiv8(static_cast<long long>(std::ceil(lo[k] * inv_vs - 1e-3)));
@@ -31,26 +38,37 @@ class LeafMarker {
     }
     for (int i = l0[0]; i <= l1[0]; ++i)
       for (int j = l0[1]; j <= l1[1]; ++j)
-        for (int k = l0[2]; k <= l1[2]; ++k) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
+        for (int k = l0[2]; k <= l1[2]; ++k)
+          Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim), band_lo_m, band_hi_m);
   }
 
  private:
-  void Push(const openvdb::Coord& c) {
+  void Push(const openvdb::Coord& c, float lo, float hi) {
     for (const auto& r : recent_)
-      if (r == c) return;
-    recent_[next_++ % recent_.size()] = c;
-    out_.push_back(c);
+      if (r.first == c) {
+        MarkedLeaf& m = out_[r.second];
+        m.lo_m = std::min(m.lo_m, lo);
+        m.hi_m = std::max(m.hi_m, hi);
+        return;
+      }
+    recent_[next_++ % recent_.size()] = {c, out_.size()};
+    out_.push_back({c, lo, hi});
   }
-  std::vector<openvdb::Coord>& out_;
-  std::array<openvdb::Coord, 16> recent_;
+  std::vector<MarkedLeaf>& out_;
+  std::array<std::pair<openvdb::Coord, size_t>, 16> recent_;
   size_t next_ = 0;
 };
 
+struct MarkedLeaves {
+  std::vector<openvdb::Coord> origins;
+  std::vector<float> lo_m, hi_m;  ///< per origin
+};
+
 /// The leaves a bin's band (or carved segment) reaches, as boxes around chunks of the segment.
-std::vector<openvdb::Coord> MarkLeaves(const SphericalImage& img, const Pose& T_world_sensor, double vs,
-                                       double trunc, const SphericalFuseParams& p) {
+MarkedLeaves MarkLeaves(const SphericalImage& img, const Pose& T_world_sensor, double vs, double trunc,
+                        const SphericalFuseParams& p) {
   const int threads = p.num_threads;
-  std::vector<std::vector<openvdb::Coord>> per_thread(static_cast<size_t>(threads));
+  std::vector<std::vector<MarkedLeaf>> per_thread(static_cast<size_t>(threads));
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d o = T_world_sensor.translation();
   const double inv_vs = 1.0 / vs, chunk = 0.5 * kLeafDim * vs;  // short chunks keep the boxes tight
@@ -76,12 +94,13 @@ std::vector<openvdb::Coord> MarkLeaves(const SphericalImage& img, const Pose& T_
         const Eigen::Vector3d d = R * Eigen::Vector3d(d0.x() * cc - d0.y() * cs, d0.y() * cc + d0.x() * cs, d0.z());
         const double t1 = range + trunc;
         const double t0 = p.space_carving ? std::min<double>(p.min_range_m, range - trunc) : range - trunc;
+        const auto band_lo = static_cast<float>(std::max(0.0, t0)), band_hi = static_cast<float>(t1);
         for (double a = std::max(0.0, t0); a < t1; a += chunk) {
           const double b = std::min(t1, a + chunk);
           // Directions within `half` of d at ranges [a, b]: along d in [a cos, b], at most b sin off it.
           const Eigen::Vector3d pa = o + d * (a * cos_h), pb = o + d * b;
           const Eigen::Vector3d pad = Eigen::Vector3d::Constant(b * sin_h + lateral + 1e-4 * vs);
-          marker.Box(pa.cwiseMin(pb) - pad, pa.cwiseMax(pb) + pad, inv_vs);
+          marker.Box(pa.cwiseMin(pb) - pad, pa.cwiseMax(pb) + pad, inv_vs, band_lo, band_hi);
         }
       }
     }
@@ -89,14 +108,28 @@ std::vector<openvdb::Coord> MarkLeaves(const SphericalImage& img, const Pose& T_
   size_t total = 0;
   for (const auto& v : per_thread) total += v.size();
   LeafIndex index(total / 4 + 64);
-  for (const auto& v : per_thread)
-    for (const auto& c : v) index.Insert(c);
-  return index.TakeOrigins();
+  MarkedLeaves marked;
+  for (const auto& v : per_thread)  // thread order, and min / max do not depend on it anyway
+    for (const MarkedLeaf& m : v) {
+      const std::uint32_t id = index.Insert(m.origin);
+      if (id == marked.lo_m.size()) {
+        marked.lo_m.push_back(m.lo_m);
+        marked.hi_m.push_back(m.hi_m);
+      } else {
+        marked.lo_m[id] = std::min(marked.lo_m[id], m.lo_m);
+        marked.hi_m[id] = std::max(marked.hi_m[id], m.hi_m);
+      }
+    }
+  marked.origins = index.TakeOrigins();
+  return marked;
 }
 
 /// Everything the per-leaf kernel needs, in float.
 struct Kernel {
   const SphericalImage* img = nullptr;
+  const float* leaf_lo_m = nullptr;  ///< per leaf: range interval of the bands that marked it
+  const float* leaf_hi_m = nullptr;
+  float range_slack_m = 0;           ///< float rounding allowance on that interval
   Eigen::Matrix3d R_sw;
   Eigen::Vector3d t_sw;
   Eigen::Matrix3f R_sw_vs;
@@ -111,6 +144,9 @@ struct Kernel {
     const Eigen::Vector3f ax = R_sw_vs.col(0), ay = R_sw_vs.col(1), az = R_sw_vs.col(2);
     const float* range = img->range.data();
     const bool color = !img->rgb.empty();
+    // Voxels outside the marking bands' range interval are in no band: skipped before any angle is computed.
+    const float lo = std::max(0.0f, leaf_lo_m[i] - range_slack_m), hi = leaf_hi_m[i] + range_slack_m;
+    const float lo2 = lo * lo, hi2 = std::min(reach2, hi * hi);
     LeafView view;
     bool have_leaf = false;
     size_t updates = 0;
@@ -120,7 +156,7 @@ struct Kernel {
         const openvdb::Index row = static_cast<openvdb::Index>((x << 6) | (y << 3));
         for (int z = 0; z < kLeafDim; ++z, p += az) {
           const float r2 = p.squaredNorm();
-          if (!(r2 <= reach2 && r2 > 0.0f)) continue;
+          if (!(r2 <= hi2 && r2 >= lo2 && r2 > 0.0f)) continue;
           const float r = std::sqrt(r2);
           const float reach = lateral / r;
           const SphericalImage::Projection pr = img->Project(p.x(), p.y(), p.z(), r, reach);
@@ -170,14 +206,17 @@ IntegrationStats FuseSpherical(Volume& volume, SphericalImage& image, const Pose
                                const SphericalFuseParams& params) {
   IntegrationStats stats;
   const double vs = volume.voxel_size_m(), trunc = volume.truncation_m();
-  std::vector<openvdb::Coord> origins = MarkLeaves(image, T_world_sensor, vs, trunc, params);
-  if (origins.empty()) return stats;
+  MarkedLeaves marked = MarkLeaves(image, T_world_sensor, vs, trunc, params);
+  if (marked.origins.empty()) return stats;
   image.ComputeNeighbourBounds(params.num_threads);
   const bool with_color = !image.rgb.empty();
   if (with_color) volume.EnableColor();
-  LeafBatch batch(volume, std::move(origins), with_color);
+  LeafBatch batch(volume, std::move(marked.origins), with_color);
   Kernel k;
   k.img = &image;
+  k.leaf_lo_m = marked.lo_m.data();
+  k.leaf_hi_m = marked.hi_m.data();
+  k.range_slack_m = static_cast<float>(0.01 * vs);
   k.R_sw = T_world_sensor.linear().transpose();
   k.t_sw = -(k.R_sw * T_world_sensor.translation());
   k.vs = vs;
