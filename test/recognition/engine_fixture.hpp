@@ -12,7 +12,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -109,9 +108,6 @@ inline recognition::DetectConfig EngineDetectConfig(recognition::KeypointMethod 
   // Fused 5 mm TSDF surface vs exact scan: PCL's 0.25 keeps too few true matches for a 5-member consistency
   // group (measured, uniform, seed 1: 89 matches, 0 groups); 0.6 finds the triplet on seeds 1 and 2.
   c.match.max_squared_distance = 0.6f;
-  if (const char* m = std::getenv("VOXFUSE_MODEL_KP")) c.model_keypoints.method = recognition::ParseKeypointMethod(m);
-  if (const char* k = std::getenv("VOXFUSE_MATCH_K")) c.match.max_matches_per_scene = std::atoi(k);
-  if (const char* u = std::getenv("VOXFUSE_MODEL_UNIFORM")) c.model_keypoints.uniform.voxel_size_m = std::atof(u);
   return c;
 }
 

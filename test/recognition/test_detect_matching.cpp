@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -106,6 +107,41 @@ TEST(MatchDescriptors, ThresholdInvalidAndThreadIndependence) {
   EXPECT_EQ(true_matches, 98u);
   // Unrelated random unit descriptors with 20% occupancy lie ~1.6 apart in squared distance: none passes.
   EXPECT_EQ(serial.size(), 98u);
+}
+
+// max_matches_per_scene = k: per scene descriptor, the k nearest valid model descriptors under the threshold,
+// nearest first, against a brute-force oracle; thread count does not change the answer.
+TEST(MatchDescriptors, KNearestEqualBruteForce) {
+  std::mt19937 rng(5);
+  const size_t dim = 352, n = 200, m = 60;
+  const auto model = RandomDescriptors(n, dim, rng);
+  const auto scene = RandomDescriptors(m, dim, rng);
+  vr::MatchConfig config;
+  config.max_squared_distance = 1.9f;  // random rows lie ~1.6 apart: most but not all pass
+  config.max_matches_per_scene = 4;
+  config.num_threads = 1;
+  const auto serial = vr::MatchDescriptors({model.data(), n, dim}, {scene.data(), m, dim}, config);
+  config.num_threads = 3;
+  const auto parallel = vr::MatchDescriptors({model.data(), n, dim}, {scene.data(), m, dim}, config);
+  std::vector<vr::Correspondence> oracle;
+  for (size_t s = 0; s < m; ++s) {
+    std::vector<std::pair<float, size_t>> d;
+    for (size_t i = 0; i < n; ++i) {
+      float d2 = 0.0f;
+      for (size_t k = 0; k < dim; ++k) d2 += (model[i * dim + k] - scene[s * dim + k]) * (model[i * dim + k] - scene[s * dim + k]);
+      if (d2 < config.max_squared_distance) d.push_back({d2, i});
+    }
+    std::sort(d.begin(), d.end());
+    for (size_t r = 0; r < d.size() && r < 4; ++r) oracle.push_back({d[r].second, s, d[r].first});
+  }
+  ASSERT_EQ(serial.size(), oracle.size());
+  ASSERT_EQ(parallel.size(), oracle.size());
+  for (size_t i = 0; i < oracle.size(); ++i) {
+    EXPECT_EQ(serial[i].scene_index, oracle[i].scene_index);
+    EXPECT_EQ(serial[i].model_index, oracle[i].model_index);
+    EXPECT_NEAR(serial[i].squared_distance, oracle[i].squared_distance, 1e-4f);  // float summation order
+    EXPECT_EQ(parallel[i].model_index, serial[i].model_index);
+  }
 }
 
 TEST(FitRigidTransform, RecoversExactTransformAndRejectsCollinear) {

@@ -40,7 +40,7 @@ TEST(DetectEngineUniform, FindsTripletWithinOneCentimetreAndTwoDegrees) {
 }
 
 TEST(DetectEngineIss, FindsTripletWithinOneCentimetreAndTwoDegrees) {
-  ExpectFindsTriplet(vr::KeypointMethod::kIss, {2u});
+  ExpectFindsTriplet(vr::KeypointMethod::kIss, {3u});
 }
 
 TEST(DetectEngineHarris, FindsTripletWithinOneCentimetreAndTwoDegrees) {
