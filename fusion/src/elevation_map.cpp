@@ -83,12 +83,17 @@ size_t ElevationMap::FindOrInsertMany(const std::vector<CellKey>& keys, std::vec
   {
     auto accessor = index_->getConstAccessor();  // one cached accessor per thread
 #pragma omp for schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) positions[q] = accessor.getValue(PackedCoord(keys[q]));
+    for (std::int64_t q = 0; q < n; ++q)
+      positions[q] = keys[q].i == kSkipKey ? -1 : accessor.getValue(PackedCoord(keys[q]));
   }
   size_t created = 0;
   auto accessor = index_->getAccessor();
   for (std::int64_t q = 0; q < n; ++q) {
-    if (positions[q] >= 0) continue;
+    if (positions[q] >= 0 || keys[q].i == kSkipKey) continue;
+    if (q > 0 && keys[q] == keys[q - 1]) {  // scans are coherent: runs of one new cell skip the tree
+      positions[q] = positions[q - 1];
+      continue;
+    }
     const openvdb::Coord c = PackedCoord(keys[q]);
     std::int32_t k = accessor.getValue(c);  // a duplicate key in `keys` may have been inserted just now
     if (k < 0) {

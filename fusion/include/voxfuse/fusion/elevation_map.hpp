@@ -5,6 +5,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,8 +80,11 @@ class ElevationMap {
   ElevationCell* Find(const CellKey& key);
   /// Position of (i, j), inserting an empty cell (count 0) when absent.
   std::int32_t FindOrInsert(const CellKey& key);
+  /// CellKey::i of an entry FindOrInsertMany skips (never a real cell: indices stay below 2^30).
+  static constexpr std::int32_t kSkipKey = std::numeric_limits<std::int32_t>::min();
   /// Positions of many keys (parallel look-up, then serial insertion of the new ones in key order).
-  /// Returns the number of cells created. `num_threads` 0 = OpenMP default.
+  /// A key with i == kSkipKey gets position -1 and is not inserted. Returns the number of cells created.
+  /// `num_threads` 0 = OpenMP default.
   size_t FindOrInsertMany(const std::vector<CellKey>& keys, std::vector<std::int32_t>& positions, int num_threads);
 
   /// World elevation (origin z + mean) of an observed cell with count > 0.
