@@ -153,18 +153,7 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
   k.voxel = volume.voxel_size_m();
   k.R_cw_vs = (k.R_cw * k.voxel).cast<float>();
 
-  size_t updates = 0, touched = 0;
-  const long long n = static_cast<long long>(batch.size());
-// Leaves are disjoint, so any schedule gives the same result; dynamic keeps both threads busy on a loaded machine.
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 32) reduction(+ : updates, touched)
-  for (long long i = 0; i < n; ++i) {
-    const size_t u = k.Run(batch, static_cast<size_t>(i));
-    updates += u;
-    touched += u > 0 ? 1 : 0;
-  }
-  batch.Commit();
-  stats.voxel_updates = updates;
-  stats.leaves_touched = touched;
+  fusion_detail::UpdateLeaves(batch, k, threads, stats);
   return stats;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <voxfuse/core/volume.hpp>
+#include <voxfuse/fusion/integration_config.hpp>
 
 #include <memory>
 #include <vector>
@@ -48,5 +49,23 @@ class LeafBatch {
   bool with_color_;
   float tsdf_background_;
 };
+
+/// Runs kernel.Run(batch, i) (returns its voxel updates) on every leaf in parallel, commits the batch and adds
+/// the updates and the leaves updated at least once to `stats`. Leaves are disjoint, so any schedule gives the
+/// same result; dynamic keeps both threads busy on a loaded machine.
+template <typename Kernel>
+void UpdateLeaves(LeafBatch& batch, const Kernel& kernel, int threads, IntegrationStats& stats) {
+  size_t updates = 0, touched = 0;
+  const long long n = static_cast<long long>(batch.size());
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 32) reduction(+ : updates, touched)
+  for (long long i = 0; i < n; ++i) {
+    const size_t u = kernel.Run(batch, static_cast<size_t>(i));
+    updates += u;
+    touched += u > 0 ? 1 : 0;
+  }
+  batch.Commit();
+  stats.voxel_updates += updates;
+  stats.leaves_touched += touched;
+}
 
 }  // namespace voxfuse::fusion_detail

@@ -229,17 +229,7 @@ IntegrationStats FuseSpherical(Volume& volume, SphericalImage& image, const Pose
   const float reach = image.max_range + static_cast<float>(trunc) * 1.001f;
   k.reach2 = reach * reach;
   k.lateral = static_cast<float>(LateralReach(vs));
-  size_t updates = 0, touched = 0;
-  const long long n = static_cast<long long>(batch.size());
-#pragma omp parallel for num_threads(params.num_threads) schedule(dynamic, 32) reduction(+ : updates, touched)
-  for (long long i = 0; i < n; ++i) {
-    const size_t u = k.Run(batch, static_cast<size_t>(i));
-    updates += u;
-    touched += u > 0 ? 1 : 0;
-  }
-  batch.Commit();
-  stats.voxel_updates = updates;
-  stats.leaves_touched = touched;
+  UpdateLeaves(batch, k, params.num_threads, stats);
   return stats;
 }
 
