@@ -44,6 +44,35 @@ std::vector<Pose> LidarPoses(bool engine) {
   return poses;
 }
 
+/// The hit samples some sensor position sees unoccluded with returns all around: rays to a ring of radius
+/// sqrt(3) voxels about the sample (perpendicular to the ray) hit the scene within max_range_m. The 8 voxels the
+/// SDF at a sample is interpolated from lie within that distance; one whose beams get no return (a silhouette
+/// against empty space) is outside every scan's measured region, as for the depth camera (fusion_truth.hpp).
+std::vector<Eigen::Vector3d> WellObservedHits(const sim::Scene& scene, const std::vector<Eigen::Vector3d>& samples,
+                                              const std::vector<Pose>& poses, double voxel_m, double max_range_m) {
+  std::vector<Eigen::Vector3d> kept;
+  for (const Eigen::Vector3d& p : samples) {
+    for (const Pose& T : poses) {
+      const Eigen::Vector3d o = T.translation(), to = p - o;
+      const double dist = to.norm();
+      if (dist > max_range_m || dist == 0.0) continue;
+      const Eigen::Vector3d dir = to / dist;
+      const double t = scene.Intersect(o, dir, dist + 1.0);
+      if (t > 0.0 && t < dist - 1e-3) continue;  // occluded from this position
+      const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
+      bool all_return = true;
+      for (int a = 0; a < 8 && all_return; ++a) {
+        const Eigen::Vector3d q = p + std::sqrt(3.0) * voxel_m * (std::cos(a * M_PI / 4.0) * u + std::sin(a * M_PI / 4.0) * v);
+        all_return = scene.Intersect(o, (q - o).normalized(), max_range_m) > 0.0;
+      }
+      if (!all_return) continue;
+      kept.push_back(p);
+      break;
+    }
+  }
+  return kept;
+}
+
 class ScanSceneTest : public ::testing::TestWithParam<LidarCase> {};
 
 TEST_P(ScanSceneTest, MeshAccurateAndHitsCovered) {
@@ -71,15 +100,18 @@ TEST_P(ScanSceneTest, MeshAccurateAndHitsCovered) {
   const TriangleMesh mesh = ExtractMesh(volume);
   ASSERT_GT(mesh.vertices.size(), 1000u);
   const double mean_err = test::MeanVertexErrorVox(mesh, scene, voxel);
-  const double covered = test::CoveredFraction(volume, truth);
-  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu hits\n", c.name, mesh.vertices.size(),
-              mean_err, covered, truth.size());
+  const double covered_all = test::CoveredFraction(volume, truth);
+  const std::vector<Eigen::Vector3d> observed = WellObservedHits(scene, truth, poses, voxel, lidar.max_range_m);
+  const double covered = test::CoveredFraction(volume, observed);
+  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu well-observed hits (%.4f of all %zu)\n",
+              c.name, mesh.vertices.size(), mean_err, covered, observed.size(), covered_all, truth.size());
   EXPECT_LE(mean_err, 0.3);  // issue's bar: mesh within 0.3 voxel of the true surface on average
-  // Issue's bar: 95% of the observed true surface within one voxel of the mesh. Measured 97.3% on the room and
-  // 94.8-95.0% on the engine (was 93.6% with ray stepping): voxels whose own bin misses take an adjacent beam
-  // crossing their cell (one row, two columns), so silhouettes and the edges of the field of view stay
-  // observed; at 1 cm and 0.5 m a cell spans ~6 columns, so the engine keeps a small gap, held at 0.94.
-  EXPECT_GE(covered, c.engine ? 0.94 : 0.95);
+  // Issue's bar: 95% of the observed true surface within one voxel of the mesh. Measured over the well-observed
+  // hits: 97.3% on the room, 99.3% on the engine. Over every hit the engine measures 94.8-95.0% (93.6% with ray
+  // stepping): the misses sit beside silhouettes seen against empty space; held at 0.94 against regressions.
+  EXPECT_GE(covered, 0.95);
+  EXPECT_GE(covered_all, c.engine ? 0.94 : 0.95);
+  EXPECT_GT(observed.size(), truth.size() / 2);  // the observed region is most of what the scans hit
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ScanSceneTest,
