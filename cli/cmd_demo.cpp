@@ -43,19 +43,6 @@ SurfaceError MeasureSurfaceError(const TriangleMesh& mesh, const sim::Scene& sce
   return result;
 }
 
-/// Directions (part to camera) from which the demo's cameras below the engine see the filters: below and around,
-/// never from above. Scanning the model only from these keeps its hidden faces (the plate's top, the filters'
-/// upper ends under the block) out of its descriptors.
-std::vector<Eigen::Vector3d> ViewDirectionsFromBelow() {
-  std::vector<Eigen::Vector3d> dirs{{0.0, 0.0, -1.0}};
-  for (int a = 0; a < 8; ++a) {
-    const double az = a * M_PI / 4.0;
-    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);  // 45 degrees below
-    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);  // nearly level
-  }
-  return dirs;
-}
-
 struct DetectionOutcome {
   bool found = false;  ///< a verified instance exists
   recognition::Instance best;
@@ -74,7 +61,7 @@ DetectionOutcome DetectFilters(const Volume& volume, const sim::Scene& scene, re
   scan.camera.noise_sigma_at_1m_m = 0.0;
   scan.camera.num_threads = threads;
   scan.voxel_m = voxel;
-  scan.view_directions = ViewDirectionsFromBelow();
+  scan.view_directions = recognition::ViewDirectionsFromBelow();  // the demo's cameras are below
   const PointCloud model = recognition::VirtualScan(sim::MakeOilFilterTriplet(), scan);
   recognition::DetectConfig config = recognition::DetectConfigForResolution(voxel, method);
   config.num_threads = threads;

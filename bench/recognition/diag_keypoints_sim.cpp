@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
       sc.support_radius_m = rr * voxel;
       const auto a = vr::ComputeShot(scene, scene_tree, sk, sc);
       const auto b = vr::ComputeShot(model, model_tree, mk, sc);
-      double sum = 0, zdot = 0, xdot = 0, ndot = 0;
+      double sum = 0, zdot = 0, xdot = 0;
       int n = 0;
       for (size_t i = 0; i < sk.size(); ++i) {
         if (!a.valid[i] || !b.valid[i]) continue;

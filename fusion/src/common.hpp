@@ -2,6 +2,7 @@
 #pragma once
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/core/volume.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
 
@@ -19,7 +20,7 @@ namespace voxfuse::fusion_detail {
 /// for leaf arithmetic.
 constexpr double kMaxIndex = 1073741824.0;  // 2^30
 
-inline int ThreadCount(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+using voxfuse::ThreadCount;
 
 inline bool InRange(const Eigen::Vector3d& p_world, double inv_voxel) {
   const Eigen::Vector3d ijk = p_world * inv_voxel;

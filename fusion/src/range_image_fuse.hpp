@@ -2,6 +2,7 @@
 #pragma once
 
 #include <voxfuse/core/volume.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/fusion/integrate_scan.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
 
@@ -28,7 +29,7 @@ inline SphericalFuseParams FuseParamsOf(const ScanIntegrationConfig& config) {
   p.weighting = config.weighting;
   p.max_weight = config.max_weight;
   p.space_carving = config.space_carving;
-  p.num_threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  p.num_threads = ThreadCount(config.num_threads);
   return p;
 }
 

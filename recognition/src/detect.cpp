@@ -1,4 +1,5 @@
 #include <voxfuse/recognition/detect.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
@@ -125,7 +126,7 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
   // Per-point values, summed serially afterwards so the result does not depend on the thread count.
   std::vector<double> dist(model.size(), -1.0);  // -1 = unobserved / no scene point close enough
   std::vector<char> free_space(model.size(), 0);
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   if (scene.volume) {
     const double free_m = config.free_space_m > 0.0 ? config.free_space_m : 0.5 * scene.volume->truncation_m();
 #pragma omp parallel num_threads(threads)
@@ -169,7 +170,7 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
 std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
                                  DetectStats* stats) {
   Require(!model.empty(), "DetectPart: the model cloud is empty");
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   const auto normals_cfg = WithThreads(config.normals, threads);
   auto clock = std::chrono::steady_clock::now();
 

@@ -1,4 +1,5 @@
 #include <voxfuse/recognition/global_registration.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/registration/cloud_prep.hpp>
@@ -48,7 +49,7 @@ DescriptorView View(const ShotResult& shot) {
 RegistrationResult GlobalRegistration(const PointCloud& source_in, const PointCloud& target_in,
                                       const GlobalRegistrationConfig& config) {
   Require(!source_in.empty() && !target_in.empty(), "GlobalRegistration: empty source or target cloud");
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   const PointCloud source = Prepare(source_in, config, threads);
   const PointCloud target = Prepare(target_in, config, threads);
   RegistrationResult result;

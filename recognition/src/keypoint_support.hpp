@@ -2,6 +2,7 @@
 #pragma once
 
 #include "voxfuse/core/kdtree.hpp"
+#include <voxfuse/core/parallel.hpp>
 
 #include <Eigen/Core>
 #include <omp.h>
@@ -10,7 +11,7 @@
 
 namespace voxfuse::recognition::detail {
 
-inline int Threads(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+inline int Threads(int requested) { return ThreadCount(requested); }
 
 /// Indices i with candidate[i] whose response is the strict maximum among the candidates within radius_m
 /// (equal responses: the lowest index wins). radius_m <= 0 returns all candidates. Ascending, deterministic.

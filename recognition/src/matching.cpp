@@ -1,4 +1,5 @@
 #include <voxfuse/recognition/matching.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 
@@ -163,7 +164,7 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
   if (model.count == 0 || scene.count == 0) return {};
   Require(model.dim == scene.dim, "MatchDescriptors: model and scene descriptors differ in dimension");
   Require(model.data != nullptr && scene.data != nullptr, "MatchDescriptors: null descriptor data");
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   const size_t dim = model.dim;
   // In 352 dimensions a k-d tree prunes little, so the search is exhaustive and blocked: |a - b|^2 =
   // |a|^2 + |b|^2 - 2 a.b with the dot products from one matrix product per block of scene rows; candidates

@@ -71,6 +71,17 @@ PointCloud SampleMeshSurface(const TriangleMesh& mesh, const MeshSamplingConfig&
   return cloud;
 }
 
+std::vector<Eigen::Vector3d> ViewDirectionsFromBelow() {
+  std::vector<Eigen::Vector3d> dirs;
+  for (int a = 0; a < 8; ++a) {
+    const double az = a * M_PI / 4.0;
+    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);  // 45 degrees below
+    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);  // nearly level
+  }
+  dirs.emplace_back(0.0, 0.0, -1.0);
+  return dirs;
+}
+
 std::vector<Pose> ViewpointsAround(const Eigen::AlignedBox3d& bounds, double distance_m,
                                    const std::vector<Eigen::Vector3d>& directions) {
   Require(distance_m > 0.0, "ViewpointsAround: distance_m must be positive");

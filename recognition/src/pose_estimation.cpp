@@ -1,4 +1,5 @@
 #include <voxfuse/recognition/pose_estimation.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 
@@ -111,7 +112,7 @@ RansacResult EstimatePoseRansac(const std::vector<Eigen::Vector3d>& model_points
     }
   };
 
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
   const long long iters = std::max(1, config.max_iterations);
   const size_t stop_count =
       static_cast<size_t>(std::ceil(std::clamp(config.early_stop_inlier_ratio, 0.0, 1.0) * static_cast<double>(n)));

@@ -5,6 +5,7 @@
 // index = 4 * azimuth_sector + 2 * outer_shell + upper_hemisphere, and the radial/elevation/azimuth
 // interpolation weights are linear in distance, inclination angle and azimuth angle.
 #include "voxfuse/recognition/shot.hpp"
+#include <voxfuse/core/parallel.hpp>
 
 #include "voxfuse/core/error.hpp"
 
@@ -167,7 +168,7 @@ ShotResult ComputeShot(const PointCloud& surface, const KdTree& surface_tree,
   result.descriptors.resize(n);
   result.lrfs.assign(n, Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   std::vector<char> valid(n, 0);
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
 
 #pragma omp parallel num_threads(threads)
   {

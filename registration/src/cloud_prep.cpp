@@ -1,4 +1,5 @@
 #include <voxfuse/registration/cloud_prep.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/kdtree.hpp>
@@ -83,7 +84,7 @@ std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud
       cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> normals(cloud.size(), Eigen::Vector3d::Zero());
 #ifdef _OPENMP
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
 #endif
   for (long i = 0; i < static_cast<long>(cloud.size()); ++i) {

@@ -1,4 +1,5 @@
 #include <voxfuse/registration/icp.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/kdtree.hpp>
@@ -66,7 +67,7 @@ class LazyPlanes {
     const Eigen::Vector3d viewpoint = target_.T_cloud_sensor ? Eigen::Vector3d(target_.T_cloud_sensor->translation())
                                                              : Eigen::Vector3d::Zero();
 #ifdef _OPENMP
-    const int threads = config_.num_threads > 0 ? config_.num_threads : omp_get_max_threads();
+    const int threads = ThreadCount(config_.num_threads);
 #pragma omp parallel num_threads(threads) if (threads > 1 && todo_.size() > 256)
 #endif
     {
@@ -135,7 +136,7 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
                                     : config.max_correspondence_distance_m;
   std::vector<int> matches(src.size());
 #ifdef _OPENMP
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(config.num_threads);
 #endif
   Pose T = T_init;
   LinearSystem last;

@@ -1,4 +1,5 @@
 #include "local_geometry.hpp"
+#include <voxfuse/core/parallel.hpp>
 
 #include <Eigen/Eigenvalues>
 
@@ -41,7 +42,7 @@ std::vector<LocalPlane> ComputeLocalPlanes(const KdTree& tree, const std::vector
                                            int num_threads) {
   std::vector<LocalPlane> planes(points.size());
 #ifdef _OPENMP
-  const int threads = num_threads > 0 ? num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(num_threads);
 #pragma omp parallel num_threads(threads) if (threads > 1)
 #endif
   {

@@ -4,6 +4,7 @@
 #include <voxfuse/core/mesh.hpp>
 #include <voxfuse/core/volume.hpp>
 #include <voxfuse/sim/scene.hpp>
+#include <voxfuse/sim/sensors.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,18 @@
 #include <vector>
 
 namespace voxfuse::test {
+
+/// A lidar upright (identity rotation) at four interior viewpoints of the room (every other RoomViewpoints(8)).
+inline std::vector<Pose> RoomLidarPoses() {
+  std::vector<Pose> poses;
+  const auto views = sim::RoomViewpoints(8);
+  for (size_t i = 0; i < views.size(); i += 2) {
+    Pose T = Pose::Identity();
+    T.translation() = views[i].translation();
+    poses.push_back(T);
+  }
+  return poses;
+}
 
 /// Mean |true signed distance| of the mesh vertices, in voxels (NaN for an empty mesh).
 inline double MeanVertexErrorVox(const TriangleMesh& mesh, const sim::Scene& scene, double voxel_m) {

@@ -33,17 +33,6 @@ LidarRangeImage Organise(const PointCloud& scan, const sim::LidarConfig& lidar) 
   return img;
 }
 
-std::vector<Pose> RoomPoses() {
-  std::vector<Pose> poses;
-  const auto views = sim::RoomViewpoints(8);
-  for (size_t i = 0; i < views.size(); i += 2) {
-    Pose T = Pose::Identity();
-    T.translation() = views[i].translation();
-    poses.push_back(T);
-  }
-  return poses;
-}
-
 TEST(IntegrateRangeImage, RoomMeshAccurateAndHitsCovered) {
   const sim::Scene scene = sim::MakeRoomScene(7);
   const double voxel = 0.04;
@@ -55,7 +44,7 @@ TEST(IntegrateRangeImage, RoomMeshAccurateAndHitsCovered) {
   config.min_range_m = 0.1;
   Volume volume({voxel, 3 * voxel});
   std::vector<Eigen::Vector3d> truth;
-  for (const Pose& T : RoomPoses()) {
+  for (const Pose& T : test::RoomLidarPoses()) {
     const PointCloud scan = sim::ScanLidar(scene, lidar, T, 3);
     const IntegrationStats stats = IntegrateRangeImage(volume, Organise(scan, lidar), T, config);
     EXPECT_EQ(stats.points, scan.size());
@@ -78,7 +67,7 @@ TEST(IntegrateRangeImage, AgreesWithUnorganisedScanOfTheSameReturns) {
   // simulator's layout, both paths fuse the same bins and agree to float rounding.
   const sim::Scene scene = sim::MakeRoomScene(5);
   sim::LidarConfig lidar;
-  const Pose T = RoomPoses()[1];
+  const Pose T = test::RoomLidarPoses()[1];
   const PointCloud scan = sim::ScanLidar(scene, lidar, T);
   Volume a({0.05, 0.15}), b({0.05, 0.15});
   IntegrateScan(a, scan, T);
@@ -170,7 +159,7 @@ TEST(IntegrateRangeImage, DeterministicAcrossThreadCounts) {
   sim::LidarConfig lidar;
   lidar.azimuth_steps = 1024;
   Volume a({0.05, 0.15}), b({0.05, 0.15});
-  for (const Pose& T : RoomPoses()) {
+  for (const Pose& T : test::RoomLidarPoses()) {
     const LidarRangeImage img = Organise(sim::ScanLidar(scene, lidar, T), lidar);
     ScanIntegrationConfig config;
     config.weighting = Weighting::kLinearDropoff;

@@ -24,16 +24,8 @@ struct LidarCase {
 // Room: sensor upright at four interior viewpoints. Engine: sensor rolled 90 degrees under the engine so its
 // spinning fan sweeps the x-z plane and half of each revolution looks up at the underside, at five y offsets.
 std::vector<Pose> LidarPoses(bool engine) {
+  if (!engine) return test::RoomLidarPoses();
   std::vector<Pose> poses;
-  if (!engine) {
-    const auto views = sim::RoomViewpoints(8);
-    for (size_t i = 0; i < views.size(); i += 2) {
-      Pose T = Pose::Identity();
-      T.translation() = views[i].translation();
-      poses.push_back(T);
-    }
-    return poses;
-  }
   const Eigen::Vector3d centre = sim::EngineViewpoints(1, 1)[0].translation();
   for (int i = -2; i <= 2; ++i) {
     Pose T = Pose::Identity();

@@ -46,16 +46,7 @@ inline EngineCase FuseEngine(std::uint32_t seed, double voxel_m, int rows = 3, i
 
 /// Directions (part to camera) that see the triplet the way the engine's viewpoint grid does: from below and
 /// around, never from above (the plate's top face and the filters' upper ends are hidden under the block).
-inline std::vector<Eigen::Vector3d> TripletViewDirections() {
-  std::vector<Eigen::Vector3d> dirs;
-  for (int a = 0; a < 8; ++a) {
-    const double az = a * M_PI / 4.0;
-    dirs.emplace_back(std::cos(az), std::sin(az), -1.0);   // 45 deg below
-    dirs.emplace_back(std::cos(az), std::sin(az), -0.2);   // nearly level
-  }
-  dirs.emplace_back(0.0, 0.0, -1.0);
-  return dirs;
-}
+inline std::vector<Eigen::Vector3d> TripletViewDirections() { return recognition::ViewDirectionsFromBelow(); }
 
 /// Directions within a cone of `half_angle_deg` about straight down (-z): the engine grid's cameras (z = -0.35 m,
 /// 0.25 m apart, 0.55-0.8 m below the part) see the triplet within ~30 deg of -z.

@@ -35,6 +35,11 @@ struct VirtualScanConfig {
   double voxel_m = 0.003;  ///< keep one point per voxel of this edge after merging the views (0 = all) [m]
 };
 
+/// Unit-free directions (part to camera) from below and around, never from above: 8 azimuths at 45 degrees
+/// below and nearly level, plus straight down. A part seen by cameras under it (the engine's oil filters) is
+/// scanned this way so that its hidden faces stay out of its descriptors.
+std::vector<Eigen::Vector3d> ViewDirectionsFromBelow();
+
 /// Cameras at `distance_m` from the centre of `bounds` along each direction, looking at the centre.
 std::vector<Pose> ViewpointsAround(const Eigen::AlignedBox3d& bounds, double distance_m,
                                    const std::vector<Eigen::Vector3d>& directions);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <voxfuse/core/types.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <Eigen/Core>
 
@@ -93,7 +94,7 @@ LinearSystem BuildLinearSystem(size_t count, int num_threads, MakeContext&& make
   const size_t num_chunks = (count + chunk - 1) / chunk;
   std::vector<LinearSystem> partial(num_chunks);
 #ifdef _OPENMP
-  const int threads = num_threads > 0 ? num_threads : omp_get_max_threads();
+  const int threads = ThreadCount(num_threads);
 #pragma omp parallel num_threads(threads) if (threads > 1 && num_chunks > 1)
 #endif
   {
