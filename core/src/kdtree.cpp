@@ -17,6 +17,8 @@ struct Candidate {
   bool operator<(const Candidate& o) const { return sq_dist < o.sq_dist || (sq_dist == o.sq_dist && index < o.index); }
 };
 
+constexpr size_t kSmallK = 32;  ///< Knn keeps up to this many candidates in a sorted array, more in a heap
+
 }  // namespace
 
 KdTree::KdTree(const std::vector<Eigen::Vector3d>& points, int leaf_size) {
@@ -76,36 +78,34 @@ int KdTree::Build(int begin, int end, int leaf_size) {
 template <typename Visit>
 void KdTree::Search(const Eigen::Vector3d& q, double& bound_sq, Visit&& visit) const {
   if (nodes_.empty()) return;
-  // Explicit stack of (node, squared distance from q to the node's half-space bound); depth <= log2(n) + 1.
-  struct Entry {
-    int node;
-    double plane_sq_dist;
-  };
-  Entry stack[128];
-  int top = 0;
-  stack[top++] = {0, 0.0};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    if (e.plane_sq_dist > bound_sq) continue;  // ties (==) still visited so the lowest index wins
-    const Node& node = nodes_[e.node];
-    if (node.left < 0) {
-      for (int i = node.begin; i < node.end; ++i) {
-        const double d2 = (tree_points_[i] - q).squaredNorm();
-        if (d2 <= bound_sq) visit(original_index_[i], d2);
-      }
-      continue;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  SearchNode(0, q, 0.0, offset, bound_sq, visit);
+}
+
+template <typename Visit>
+void KdTree::SearchNode(int id, const Eigen::Vector3d& q, double node_sq_dist, Eigen::Vector3d& offset,
+                        double& bound_sq, Visit& visit) const {
+  const Node& node = nodes_[static_cast<size_t>(id)];
+  if (node.left < 0) {
+    for (int i = node.begin; i < node.end; ++i) {
+      const double d2 = (tree_points_[static_cast<size_t>(i)] - q).squaredNorm();
+      if (d2 <= bound_sq) visit(original_index_[static_cast<size_t>(i)], d2);
     }
-    // Left holds coordinates <= split, right >= split: the far side is at least |diff| away.
-    const double diff = q[node.split_dim] - node.split_value;
-    const double far_sq = std::max(e.plane_sq_dist, diff * diff);
-    if (diff < 0.0) {
-      stack[top++] = {node.right, far_sq};
-      stack[top++] = {node.left, e.plane_sq_dist};
-    } else {
-      stack[top++] = {node.left, far_sq};
-      stack[top++] = {node.right, e.plane_sq_dist};
-    }
+    return;
   }
+  // Left holds coordinates <= split, right >= split. The far child's distance bound replaces this axis' term of
+  // the node's bound (its region lies beyond the split plane), which prunes far more than the plane alone.
+  const int dim = node.split_dim;
+  const double diff = q[dim] - node.split_value;
+  const int near_child = diff < 0.0 ? node.left : node.right;
+  const int far_child = diff < 0.0 ? node.right : node.left;
+  SearchNode(near_child, q, node_sq_dist, offset, bound_sq, visit);
+  const double old = offset[dim];
+  const double far_sq_dist = node_sq_dist - old * old + diff * diff;
+  if (far_sq_dist > bound_sq) return;  // ties (==) still visited so the lowest index wins
+  offset[dim] = diff;
+  SearchNode(far_child, q, far_sq_dist, offset, bound_sq, visit);
+  offset[dim] = old;
 }
 
 void KdTree::RadiusSearch(const Eigen::Vector3d& q, double radius_m, std::vector<int>& indices,
@@ -138,9 +138,32 @@ void KdTree::Knn(const Eigen::Vector3d& q, int k, double max_distance_m, std::ve
   sq_dists_m2.clear();
   if (nodes_.empty() || k <= 0 || !(max_distance_m >= 0.0) || !q.allFinite()) return;
   const size_t kk = static_cast<size_t>(std::min<int>(k, static_cast<int>(tree_points_.size())));
+  double bound_sq = max_distance_m * max_distance_m;  // infinity stays infinity (unbounded Knn)
+  if (kk <= kSmallK) {
+    // Small k (normals, ICP): a sorted array in place beats a heap; the k-th candidate bounds the search.
+    Candidate best[kSmallK];
+    size_t n = 0;
+    Search(q, bound_sq, [&](int index, double d2) {
+      const Candidate c{d2, index};
+      if (n == kk && !(c < best[n - 1])) return;
+      size_t pos = n < kk ? n++ : n - 1;
+      while (pos > 0 && c < best[pos - 1]) {
+        best[pos] = best[pos - 1];
+        --pos;
+      }
+      best[pos] = c;
+      if (n == kk) bound_sq = best[n - 1].sq_dist;
+    });
+    indices.resize(n);
+    sq_dists_m2.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      indices[i] = best[i].index;
+      sq_dists_m2[i] = best[i].sq_dist;
+    }
+    return;
+  }
   std::vector<Candidate> heap;  // max-heap on (sq_dist, index): heap.front() is the worst kept candidate
   heap.reserve(kk + 1);
-  double bound_sq = max_distance_m * max_distance_m;  // infinity stays infinity (unbounded Knn)
   Search(q, bound_sq, [&](int index, double d2) {
     const Candidate c{d2, index};
     if (heap.size() < kk) {

@@ -57,11 +57,14 @@ class KdTree {
   };
 
   int Build(int begin, int end, int leaf_size);
-  /// The one traversal behind every query: depth-first, nearer child first, a node skipped when the squared
-  /// distance from q to its half-space bound exceeds `bound_sq`. Calls visit(tree_index, d2) for each point with
-  /// d2 <= bound_sq; the visitor may shrink `bound_sq` (nearest / k-nearest) to prune the rest of the search.
+  /// The one traversal behind every query: depth-first, nearer child first, a child skipped when the squared
+  /// distance from q to its cell (accumulated per axis) exceeds `bound_sq`. Calls visit(original_index, d2) for
+  /// each point with d2 <= bound_sq; the visitor may shrink `bound_sq` (nearest / k-nearest) to prune the rest.
   template <typename Visit>
   void Search(const Eigen::Vector3d& q, double& bound_sq, Visit&& visit) const;
+  template <typename Visit>
+  void SearchNode(int id, const Eigen::Vector3d& q, double node_sq_dist, Eigen::Vector3d& offset, double& bound_sq,
+                  Visit& visit) const;
 
   std::vector<Eigen::Vector3d> tree_points_;  ///< points in tree (leaf) order
   std::vector<int> original_index_;           ///< tree order -> index in the constructor's vector
