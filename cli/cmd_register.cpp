@@ -13,6 +13,7 @@
 #include <voxfuse/registration/register_to_sdf.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -39,7 +40,8 @@ Volume TargetVolume(const std::filesystem::path& file, double voxel, double trun
 int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
-      "                 [--resolution M] [--seed S] [--final-dist M] [--source-voxel M] [--voxel M --trunc M] [--threads N] [--json]",
+      "                 [--resolution M] [--seed S] [--final-dist M] [--source-voxel M] [--min-range M] [--voxel M --trunc M]\n"
+      "                 [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
@@ -52,6 +54,8 @@ int Run(const std::vector<std::string>& raw) {
        {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = max-dist)", true, false,
         "0.05"},
        {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
+       {"min-range", "ICP: ignore points closer than this to each cloud's sensor [m] (lidar ego returns; 0 = off)",
+        true, false, "0"},
        {"iterations", "Gauss-Newton steps per stage / level", true, false, "50"},
        {"voxel", "sdf with a cloud target: voxel size of the volume fused from it [m]", true, false, "0.02"},
        {"trunc", "sdf with a cloud target: truncation distance [m]", true, false, "0.08"},
@@ -66,7 +70,8 @@ int Run(const std::vector<std::string>& raw) {
                  "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
                  "         volume of --voxel / --trunc.\n"
                  "Suggested settings: Stanford bunny scans --max-dist 0.02 --final-dist 0.001;\n"
-                 "outdoor lidar --max-dist 1 --final-dist 0.05 --source-voxel 0.05.\n\n"
+                 "outdoor lidar --max-dist 1 --final-dist 0.05 --source-voxel 0.05 (--min-range 1.5 drops the vehicle's own\n"
+                 "returns).\n\n"
               << args.HelpText();
     return 0;
   }
@@ -108,6 +113,8 @@ int Run(const std::vector<std::string>& raw) {
       throw UsageError("--final-dist must be in [0, --max-dist]");
     c.source_voxel_m = args.GetDouble("source-voxel");
     if (c.source_voxel_m < 0) throw UsageError("--source-voxel must be >= 0");
+    c.min_range_m = args.GetDouble("min-range");
+    if (!(c.min_range_m >= 0) || !std::isfinite(c.min_range_m)) throw UsageError("--min-range must be >= 0");
     c.max_iterations = static_cast<int>(iterations);
     c.num_threads = static_cast<int>(threads);
     result = method == "plane" ? IcpPointToPlane(source, target, T_init, c) : IcpPointToPoint(source, target, T_init, c);

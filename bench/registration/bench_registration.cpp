@@ -98,7 +98,8 @@ BENCHMARK(BM_TrackAndFuseFrame640x480)->Arg(1)->Arg(2)->Unit(benchmark::kMillise
 //   2 cropped + both clouds voxel-downsampled at 0.1 m (centroids), the preprocessing fast_gicp's benchmark uses.
 // Threads: range(0). PCL 1.13's IterativeClosestPoint and GeneralizedIterativeClosestPoint have no thread
 // option (single-threaded); their 2-thread rows are the same single-threaded runs, listed for the ratio.
-// Timed: everything a registration call does (kd-trees, normals / covariances, iterations) for every method.
+// Timed: everything a registration call does (kd-trees, normals / covariances, iterations) for every method;
+// voxfuse's lidar settings include its min_range_m crop (1.5 m, a no-op on the cropped inputs) inside the call.
 // Accuracy counters: translation / rotation error against relative.txt and against small_gicp's estimate.
 
 constexpr double kCropRadiusM = 1.5;
@@ -119,15 +120,6 @@ struct LidarFixture {
     for (const auto& p : in.points)
       out.push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
   }
-  static PointCloud Crop(const PointCloud& in) {
-    PointCloud out;
-    out.T_cloud_sensor = in.T_cloud_sensor;
-    const Eigen::Vector3d sensor = in.T_cloud_sensor ? Eigen::Vector3d(in.T_cloud_sensor->translation())
-                                                     : Eigen::Vector3d::Zero();
-    for (const auto& p : in.points)
-      if ((p - sensor).norm() >= kCropRadiusM) out.points.push_back(p);
-    return out;
-  }
   LidarFixture() {
     if (!bench::HaveData("lidar_pair_fast_gicp/relative.txt")) return;
     const PointCloud target = io::ReadPointCloud(bench::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
@@ -136,8 +128,8 @@ struct LidarFixture {
     T_small_gicp = io::ReadPoseMatrix(bench::DataPath("lidar_pair_fast_gicp/small_gicp_T_target_source.txt"));
     inputs[0].source = source;
     inputs[0].target = target;
-    inputs[1].source = Crop(source);
-    inputs[1].target = Crop(target);
+    inputs[1].source = CropNearSensor(source, kCropRadiusM);
+    inputs[1].target = CropNearSensor(target, kCropRadiusM);
     inputs[2].source = VoxelDownsample(inputs[1].source, kInputVoxelM);
     inputs[2].target = VoxelDownsample(inputs[1].target, kInputVoxelM);
     for (LidarInputs& in : inputs) {
@@ -164,6 +156,7 @@ IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
   c.max_correspondence_distance_m = 1.0;
   c.final_correspondence_distance_m = 0.25;
   c.plane_objective = objective;
+  c.min_range_m = kCropRadiusM;     // the ego returns: inside the timed call, so the raw rows include the crop
   c.coarse_stride_per_relax = 1.0;  // the 0.5 m stage on every 2nd source point, the 1 m stage on every 4th
   c.translation_eps_m = 1e-4;       // stop at 0.1 mm / 1e-4 rad updates: 100x below the references' disagreement
   c.rotation_eps_rad = 1e-4;

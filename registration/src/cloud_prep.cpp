@@ -16,6 +16,22 @@
 
 namespace voxfuse {
 
+PointCloud CropNearSensor(const PointCloud& cloud, double min_range_m) {
+  Require(min_range_m >= 0.0 && std::isfinite(min_range_m), "CropNearSensor: min_range_m must be >= 0");
+  PointCloud out;
+  out.T_cloud_sensor = cloud.T_cloud_sensor;
+  const Eigen::Vector3d sensor =
+      cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
+  const double min_sq = min_range_m * min_range_m;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (!((cloud.points[i] - sensor).squaredNorm() >= min_sq)) continue;  // also drops non-finite points
+    out.points.push_back(cloud.points[i]);
+    if (cloud.HasNormals()) out.normals.push_back(cloud.normals[i]);
+    if (cloud.colors.size() == cloud.size()) out.colors.push_back(cloud.colors[i]);
+  }
+  return out;
+}
+
 PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
   Require(voxel_m > 0.0 && std::isfinite(voxel_m), "VoxelDownsample: voxel_m must be positive");
   using Key = std::tuple<long long, long long, long long>;

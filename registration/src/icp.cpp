@@ -28,6 +28,7 @@ void Validate(const IcpConfig& c) {
   Require(c.max_iterations > 0, "IcpConfig.max_iterations must be positive");
   Require(c.kernel.scale_m >= 0.0, "IcpConfig.kernel.scale_m must not be negative");
   Require(c.source_voxel_m >= 0.0, "IcpConfig.source_voxel_m must not be negative");
+  Require(c.min_range_m >= 0.0 && std::isfinite(c.min_range_m), "IcpConfig.min_range_m must be >= 0 and finite");
   Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
   Require(c.coarse_stride_per_relax > 0.0, "IcpConfig.coarse_stride_per_relax must be positive");
   Require(c.plane_epsilon > 0.0 && c.plane_epsilon <= 1.0, "IcpConfig.plane_epsilon must be in (0, 1]");
@@ -200,6 +201,12 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
 RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
+  if (config.min_range_m > 0.0) {
+    IcpConfig rest = config;
+    rest.min_range_m = 0.0;
+    return IcpPointToPoint(CropNearSensor(source, config.min_range_m), CropNearSensor(target, config.min_range_m),
+                           T_target_source_init, rest);
+  }
   if (source.empty() || target.empty()) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;
@@ -228,6 +235,12 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config) {
   Validate(config);
+  if (config.min_range_m > 0.0) {
+    IcpConfig rest = config;
+    rest.min_range_m = 0.0;
+    return IcpPointToPlane(CropNearSensor(source, config.min_range_m), CropNearSensor(target, config.min_range_m),
+                           T_target_source_init, rest);
+  }
   if (source.empty() || target.empty()) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;

@@ -85,10 +85,7 @@ TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
   VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
   const auto load = [](const std::string& file) {
     const PointCloud raw = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/" + file));
-    PointCloud cropped;
-    for (const Eigen::Vector3d& p : raw.points)
-      if (p.norm() >= 1.5) cropped.points.push_back(p);
-    return VoxelDownsample(cropped, 0.1);
+    return VoxelDownsample(CropNearSensor(raw, 1.5), 0.1);
   };
   const PointCloud target = load("251370668.pcd"), source = load("251371071.pcd");
   const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
@@ -107,6 +104,27 @@ TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
     EXPECT_LT(et, 0.02);
     EXPECT_LT(er, 0.2);
   }
+}
+
+TEST(IcpRealData, LidarPairRawScansWithMinRange) {
+  // The raw scans hold ~5000 returns within 1 m of the sensor each (the vehicle): they move with the sensor and
+  // pull ICP to identity. min_range_m drops them inside the call, as the benchmark's raw rows do.
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
+  const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
+  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
+  IcpConfig c;
+  c.max_correspondence_distance_m = 1.0;
+  c.final_correspondence_distance_m = 0.25;
+  c.min_range_m = 1.5;
+  c.coarse_stride_per_relax = 1.0;
+  c.translation_eps_m = c.rotation_eps_rad = 1e-4;
+  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
+  const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+  const double er = RotationErrorDeg(r.T_target_source, T_reference);
+  std::cout << "lidar raw, min range 1.5 m: " << et * 100 << " cm, " << er << " deg\n";
+  EXPECT_LT(et, 0.02);  // the bar against the reference
+  EXPECT_LT(er, 0.2);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 // The shared Gauss-Newton pieces: SE(3) exponential, Jacobian rows, deterministic reduction, cloud preparation.
+#include <voxfuse/core/error.hpp>
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
@@ -8,6 +9,7 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <cmath>
 #include <random>
 
 namespace voxfuse {
@@ -117,6 +119,21 @@ TEST(VoxelDownsample, KeepsOneCentroidPerVoxel) {
   EXPECT_TRUE(d.points[0].isApprox(Eigen::Vector3d(-0.01, 0, 0)));
   EXPECT_TRUE(d.points[1].isApprox(Eigen::Vector3d(0.02, 0.02, 0.02)));
   EXPECT_TRUE(d.points[2].isApprox(Eigen::Vector3d(0.11, 0, 0)));
+}
+
+TEST(CropNearSensor, DropsPointsWithinTheRangeOfTheSensorOnly) {
+  PointCloud c;
+  c.T_cloud_sensor = Pose(Eigen::Translation3d(1.0, 0.0, 0.0));
+  c.points = {{1.5, 0.0, 0.0}, {3.0, 0.0, 0.0}, {1.0, 2.0, 0.0}, {0.0, 0.0, 0.0}, {NAN, 0.0, 0.0}};
+  c.normals = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 0}, {1, 0, 0}};
+  const PointCloud d = CropNearSensor(c, 1.0);  // distances from the sensor: 0.5, 2, 2, 1, NaN
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_EQ(d.points[0], Eigen::Vector3d(3.0, 0.0, 0.0));
+  EXPECT_EQ(d.points[1], Eigen::Vector3d(1.0, 2.0, 0.0));
+  EXPECT_EQ(d.points[2], Eigen::Vector3d(0.0, 0.0, 0.0));  // exactly at the range: kept
+  EXPECT_EQ(d.normals[1], Eigen::Vector3d(0.0, 0.0, 1.0));
+  ASSERT_TRUE(d.T_cloud_sensor.has_value());
+  EXPECT_THROW(CropNearSensor(c, -1.0), Error);
 }
 
 }  // namespace

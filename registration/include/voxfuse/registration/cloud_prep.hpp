@@ -11,6 +11,12 @@ namespace voxfuse {
 /// @throw voxfuse::Error if voxel_m is not positive.
 PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m);
 
+/// The points at least min_range_m from the cloud's sensor (translation of T_cloud_sensor, else the origin), in
+/// order, with their normals and colours. Spinning lidars see the vehicle that carries them: those returns move
+/// with the sensor and pull ICP towards the identity. T_cloud_sensor is kept.
+/// @throw voxfuse::Error if min_range_m is negative or not finite.
+PointCloud CropNearSensor(const PointCloud& cloud, double min_range_m);
+
 struct RegistrationNormalsConfig {
   int k_neighbors = 16;          ///< PCA over this many nearest neighbours (the point itself included)
   double max_radius_m = 1.0;     ///< ignore neighbours farther than this [m]

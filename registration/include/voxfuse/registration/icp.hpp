@@ -25,6 +25,9 @@ struct IcpConfig {
   /// distance (Tukey then fades correspondences out smoothly towards the cut-off).
   RobustKernel kernel{RobustKernelType::kTukey, 0.0};
   double source_voxel_m = 0.0;     ///< voxel-downsample the source first (0 = use every point) [m]
+  /// Ignore points of either cloud closer than this to its sensor (CropNearSensor; 0 = keep all) [m]. For
+  /// vehicle-mounted lidars, whose own returns move with the sensor (KISS-ICP's min_range does the same).
+  double min_range_m = 0.0;
   int normal_k_neighbors = 16;     ///< PCA neighbourhood for target normals when the target has none
   double translation_eps_m = 1e-5;  ///< a stage converges once an update moves less than this [m]
   double rotation_eps_rad = 1e-5;   ///< and rotates less than this [rad]
