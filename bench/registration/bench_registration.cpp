@@ -164,12 +164,23 @@ IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
   return c;
 }
 
-template <PlaneObjective kObjective>
+/// GICP's own problem for comparison of answers: plane-to-plane, one stage at PCL's 1.0 m correspondence distance,
+/// plain least squares, 20-neighbour covariances (the ego crop and stopping rule as above).
+IcpConfig GicpLikeConfig(int threads) {
+  IcpConfig c = LidarIcpConfig(PlaneObjective::kPlaneToPlane, threads);
+  c.final_correspondence_distance_m = c.max_correspondence_distance_m;
+  c.kernel = RobustKernel{RobustKernelType::kNone, 0.0};
+  c.normal_k_neighbors = 20;
+  return c;
+}
+
+template <PlaneObjective kObjective, bool kGicpLike = false>
 void BM_VoxfuseIcp(benchmark::State& state) {
   LidarFixture& f = LidarFixture::Get();
   if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
   const LidarInputs& in = f.inputs[state.range(1)];
-  const IcpConfig c = LidarIcpConfig(kObjective, static_cast<int>(state.range(0)));
+  const int threads = static_cast<int>(state.range(0));
+  const IcpConfig c = kGicpLike ? GicpLikeConfig(threads) : LidarIcpConfig(kObjective, threads);
   RegistrationResult r;
   for (auto _ : state) r = IcpPointToPlane(in.source, in.target, Pose::Identity(), c);
   state.counters["iterations"] = r.iterations;
@@ -180,6 +191,9 @@ void BM_VoxfusePlaneToPlane(benchmark::State& state) { BM_VoxfuseIcp<PlaneObject
 BENCHMARK(BM_VoxfusePointToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
     ->MeasureProcessCPUTime();
 BENCHMARK(BM_VoxfusePlaneToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MeasureProcessCPUTime();
+void BM_VoxfuseGicpLike(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPlaneToPlane, true>(state); }
+BENCHMARK(BM_VoxfuseGicpLike)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
     ->MeasureProcessCPUTime();
 
 /// PCL peers: same 1.0 m correspondence distance, at most 64 outer iterations, PCL's own default convergence
