@@ -80,51 +80,35 @@ TEST(IcpRealData, LidarPairMatchesReferenceRelativePose) {
 }
 
 TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
-  // The inputs and settings of bench_registration's headline rows: both scans cropped at 1.5 m from the sensor
-  // (ego returns) and voxel-downsampled at 0.1 m, then point-to-plane and plane-to-plane from identity.
-  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
-  const auto load = [](const std::string& file) {
-    const PointCloud raw = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/" + file));
-    return VoxelDownsample(CropNearSensor(raw, 1.5), 0.1);
-  };
-  const PointCloud target = load("251370668.pcd"), source = load("251371071.pcd");
-  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
-  for (PlaneObjective objective : {PlaneObjective::kPointToPlane, PlaneObjective::kPlaneToPlane}) {
-    IcpConfig c;
-    c.max_correspondence_distance_m = 1.0;
-    c.final_correspondence_distance_m = 0.25;
-    c.plane_objective = objective;
-    c.coarse_stride_per_relax = 1.0;
-    c.translation_eps_m = c.rotation_eps_rad = 1e-4;
-    const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
-    const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
-    const double er = RotationErrorDeg(r.T_target_source, T_reference);
-    std::cout << "lidar (bench inputs): " << et * 100 << " cm, " << er << " deg\n";
-    // The bar (2 cm / 0.2 deg); PCL GICP on the same inputs lands 1.7 cm / 0.24 deg from the reference.
-    EXPECT_LT(et, 0.02);
-    EXPECT_LT(er, 0.2);
-  }
-}
-
-TEST(IcpRealData, LidarPairRawScansWithMinRange) {
-  // The raw scans hold ~5000 returns within 1 m of the sensor each (the vehicle): they move with the sensor and
-  // pull ICP to identity. min_range_m drops them inside the call, as the benchmark's raw rows do.
+  // The inputs and settings of bench_registration's rows: the raw scans (their ~5000 returns within 1 m of the
+  // sensor each, the vehicle, move with it and pull ICP to identity: min_range_m drops them inside the call) and
+  // both scans cropped at 1.5 m and voxel-downsampled at 0.1 m; point-to-plane and plane-to-plane from identity.
   VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
   const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
   const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
   const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
-  IcpConfig c;
-  c.max_correspondence_distance_m = 1.0;
-  c.final_correspondence_distance_m = 0.25;
-  c.min_range_m = 1.5;
-  c.coarse_stride_per_relax = 1.0;
-  c.translation_eps_m = c.rotation_eps_rad = 1e-4;
-  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
-  const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
-  const double er = RotationErrorDeg(r.T_target_source, T_reference);
-  std::cout << "lidar raw, min range 1.5 m: " << et * 100 << " cm, " << er << " deg\n";
-  EXPECT_LT(et, 0.02);  // the bar against the reference
-  EXPECT_LT(er, 0.2);
+  const auto down = [](const PointCloud& raw) { return VoxelDownsample(CropNearSensor(raw, 1.5), 0.1); };
+  const PointCloud target_down = down(target), source_down = down(source);
+  for (bool raw : {true, false}) {
+    for (PlaneObjective objective : {PlaneObjective::kPointToPlane, PlaneObjective::kPlaneToPlane}) {
+      IcpConfig c;
+      c.max_correspondence_distance_m = 1.0;
+      c.final_correspondence_distance_m = 0.25;
+      c.min_range_m = 1.5;
+      c.plane_objective = objective;
+      c.coarse_stride_per_relax = 1.0;
+      c.translation_eps_m = c.rotation_eps_rad = 1e-4;
+      const RegistrationResult r = raw ? IcpPointToPlane(source, target, Pose::Identity(), c)
+                                       : IcpPointToPlane(source_down, target_down, Pose::Identity(), c);
+      const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+      const double er = RotationErrorDeg(r.T_target_source, T_reference);
+      std::cout << "lidar (bench inputs, " << (raw ? "raw" : "0.1 m") << "): " << et * 100 << " cm, " << er
+                << " deg\n";
+      // The bar (2 cm / 0.2 deg); PCL GICP on the 0.1 m inputs lands 1.7 cm / 0.24 deg from the reference.
+      EXPECT_LT(et, 0.02);
+      EXPECT_LT(er, 0.2);
+    }
+  }
 }
 
 }  // namespace
