@@ -1,7 +1,7 @@
 // Core KdTree against PCL 1.13's KdTreeFLANN on the queries ICP makes: the real lidar pair (points within 1.5 m of
 // the sensor removed, 0.1 m voxel centroids, ~16k points per scan), target scan in the tree, source scan moved by
-// relative.txt as queries. Nearest = one bounded nearest neighbour (0.25 m, ICP's final stage), Knn16 = the 16
-// nearest (the PCA normal neighbourhood), Build = constructing the tree. Single-threaded; per-query time is
+// relative.txt as queries. Nearest = one bounded nearest neighbour (0.25 m, ICP's final stage; PCL: Knn/1), Knn16
+// = the 16 nearest (the PCA normal neighbourhood; PCL: Knn/16), Build = constructing the tree. Single-threaded; per-query time is
 // Time / queries.
 #include <bench_data.hpp>
 
@@ -85,24 +85,6 @@ void BM_VoxfuseNearest(benchmark::State& state) {
   }
   Finish(state, found);
 }
-void BM_PclNearest(benchmark::State& state) {
-  const Clouds& c = Clouds::Get();
-  if (!c.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(c.pcl_target);
-  std::vector<int> idx(1);
-  std::vector<float> d2(1);
-  size_t found = 0;
-  for (auto _ : state) {
-    found = 0;
-    for (const auto& q : c.queries) {
-      const pcl::PointXYZ p(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
-      found += tree.nearestKSearch(p, 1, idx, d2) > 0 && d2[0] <= kBoundM * kBoundM;
-    }
-  }
-  Finish(state, found);
-}
-
 void BM_VoxfuseKnn16(benchmark::State& state) {
   const Clouds& c = Clouds::Get();
   if (!c.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
@@ -119,19 +101,22 @@ void BM_VoxfuseKnn16(benchmark::State& state) {
   }
   Finish(state, found);
 }
-void BM_PclKnn16(benchmark::State& state) {
+/// PCL's k nearest; k = 1 counts only neighbours within the bound, as voxfuse's bounded Nearest finds them.
+void BM_PclKnn(benchmark::State& state) {
   const Clouds& c = Clouds::Get();
   if (!c.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
+  const int k = static_cast<int>(state.range(0));
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(c.pcl_target);
-  std::vector<int> idx(16);
-  std::vector<float> d2(16);
+  std::vector<int> idx(k);
+  std::vector<float> d2(k);
   size_t found = 0;
   for (auto _ : state) {
     found = 0;
     for (const auto& q : c.queries) {
       const pcl::PointXYZ p(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
-      found += static_cast<size_t>(tree.nearestKSearch(p, 16, idx, d2));
+      const int n = tree.nearestKSearch(p, k, idx, d2);
+      found += k == 1 ? static_cast<size_t>(n > 0 && d2[0] <= kBoundM * kBoundM) : static_cast<size_t>(n);
     }
   }
   Finish(state, found);
@@ -140,9 +125,9 @@ void BM_PclKnn16(benchmark::State& state) {
 BENCHMARK(BM_VoxfuseBuild)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclBuild)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VoxfuseNearest)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PclNearest)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PclKnn)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VoxfuseKnn16)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PclKnn16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PclKnn)->Arg(16)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
