@@ -96,7 +96,10 @@ DetectConfig DetectConfigForResolution(double r, KeypointMethod method) {
     c.match.max_matches_per_scene = 6;
   }
   c.normals.radius_m = 2.0 * r;
-  c.shot.support_radius_m = 12.0 * r;
+  // ISS keypoints sit where the scatter is least planar, often next to an occlusion boundary or the block, and
+  // there the SHOT frames of the fused scene and of the exact model agree better with a smaller support
+  // (measured, engine seeds 1-10, groups of 4: 12 r 8/10, 10 r 6/10, 8 r 9/10; bench/recognition/RESULTS.md).
+  c.shot.support_radius_m = (method == KeypointMethod::kIss ? 8.0 : 12.0) * r;
   c.grouping.consensus_epsilon_m = 2.0 * r;
   // ISS and SIFT leave fewer true matches than uniform or Harris keypoints: groups of 4 for them (measured over
   // engine seeds 1-10 with 5 -> 4: ISS 6/10 -> 8/10, SIFT 6/10 -> 7/10, but Harris 10/10 -> 7/10, uniform stays
