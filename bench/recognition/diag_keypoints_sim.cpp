@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -63,20 +64,52 @@ int main(int argc, char** argv) {
       sc.support_radius_m = rr * voxel;
       const auto a = vr::ComputeShot(scene, scene_tree, sk, sc);
       const auto b = vr::ComputeShot(model, model_tree, mk, sc);
-      double sum = 0, zdot = 0, xdot = 0;
-      int n = 0;
+      double sum = 0, zdot = 0, xdot = 0, zdot_n = 0, xabs = 0, x1 = 0, x3 = 0, sum_zagree = 0, sum_zagree_best = 0;
+      int n = 0, z_agree = 0;
       for (size_t i = 0; i < sk.size(); ++i) {
         if (!a.valid[i] || !b.valid[i]) continue;
         const Eigen::Matrix3d Rm = b.lrfs[i] * T.linear().transpose();  // model LRF rows in scene frame
         zdot += a.lrfs[i].row(2).dot(Rm.row(2));
         xdot += a.lrfs[i].row(0).dot(Rm.row(0));
-        double dot = 0;
-        for (int k = 0; k < vr::kShotSize; ++k) dot += a.descriptors[i][k] * b.descriptors[i][k];
+        xabs += std::abs(a.lrfs[i].row(0).dot(Rm.row(0)));  // x axis agreement up to its sign
+        // z axis oriented to the surface normal at the keypoint instead of the majority of offsets.
+        const Eigen::Vector3d ns = scene.normals[scene_tree.Nearest(sk[i])];
+        const Eigen::Vector3d nm = T.linear() * model.normals[model_tree.Nearest(mk[i])];
+        const Eigen::Vector3d zs = a.lrfs[i].row(2).transpose(), zm = Rm.row(2).transpose();
+        zdot_n += (zs.dot(ns) >= 0 ? zs : Eigen::Vector3d(-zs)).dot(zm.dot(nm) >= 0 ? zm : Eigen::Vector3d(-zm));
+        // x sign by the (R - d)-weighted first / third moment of the offsets along x instead of the vote count.
+        auto moment_sign = [&](const PointCloud& cloud, const KdTree& tree, const Eigen::Vector3d& c,
+                               const Eigen::Vector3d& x, int power) {
+          double m = 0;
+          for (int j : tree.RadiusSearch(c, rr * voxel)) {
+            const Eigen::Vector3d o = cloud.points[j] - c;
+            m += (rr * voxel - o.norm()) * std::pow(o.dot(x), power);
+          }
+          return m >= 0 ? x : Eigen::Vector3d(-x);
+        };
+        const Eigen::Vector3d xs = a.lrfs[i].row(0).transpose(), xm_model = b.lrfs[i].row(0).transpose();
+        x1 += moment_sign(scene, scene_tree, sk[i], xs, 1).dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 1));
+        x3 += moment_sign(scene, scene_tree, sk[i], xs, 3).dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 3));
+        double dot = 0, dot_rot = 0;
+        for (int k = 0; k < vr::kShotSize; ++k) {
+          dot += a.descriptors[i][k] * b.descriptors[i][k];
+          // The model descriptor in its LRF turned 180 deg about z (x, y negated): azimuth sectors shift by 4,
+          // i.e. volumes by 16 of 32 (11 slots each).
+          dot_rot += a.descriptors[i][k] * b.descriptors[i][(k + 16 * 11) % vr::kShotSize];
+        }
         sum += dot;
+        if (a.lrfs[i].row(2).dot(Rm.row(2)) > 0.0) {
+          ++z_agree;
+          sum_zagree += dot;
+          sum_zagree_best += std::max(dot, dot_rot);
+        }
         ++n;
       }
-      std::printf("SHOT radius %.0f voxels: mean cosine scene vs model at the same point %.3f over %d; LRF z dot %.2f x dot %.2f\n",
-                  rr, sum / n, n, zdot / n, xdot / n);
+      std::printf("SHOT radius %.0f voxels: mean cosine scene vs model at the same point %.3f over %d; LRF z dot %.2f x dot %.2f"
+                  " |x dot| %.2f; z oriented to the normal: z dot %.2f; x by 1st / 3rd moment: x dot %.2f / %.2f\n",
+                  rr, sum / n, n, zdot / n, xdot / n, xabs / n, zdot_n / n, x1 / n, x3 / n);
+      std::printf("    where the z axes agree (%d): mean cosine %.3f, best of both x signs %.3f\n", z_agree,
+                  sum_zagree / std::max(1, z_agree), sum_zagree_best / std::max(1, z_agree));
     }
   }
   for (auto method : methods) {

@@ -47,8 +47,8 @@ int main(int argc, char** argv) {
   }
   for (int s : seeds) engines.push_back(test::FuseEngine(static_cast<std::uint32_t>(s), voxel, 3, 3, threads));
   std::printf("model points %zu, voxel %.4f m, %d engines (3x3 viewpoints)\n", model.size(), voxel, static_cast<int>(seeds.size()));
-  std::printf("| detector | successes (<= 1 cm, <= 2 deg) | mean t err [mm] | max t err [mm] | mean r err [deg] | max r err [deg] | mean time [s] | failed seeds |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("| detector | successes (<= 1 cm, <= 2 deg) | mean / max t err of successes [mm] | mean / max r err of successes [deg] | mean time [s] | failed seeds | wrong verified |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
   for (auto method : methods) {
     auto config = test::EngineDetectConfig(method, voxel);
     config.num_threads = threads;
@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
     const int num_seeds = static_cast<int>(seeds.size());
     int ok = 0;
     std::string failed;
+    int wrong_verified = 0;  // verified instances more than 2 cm or 2 deg from the truth (over all seeds)
     double sum_t = 0, max_t = 0, sum_r = 0, max_r = 0, sum_time = 0;
     for (int s = 0; s < num_seeds; ++s) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -81,11 +82,17 @@ int main(int argc, char** argv) {
       if (!inst.empty()) e = test::ErrorOf(inst.front().T_scene_model, engines[s].T_world_part);
       const bool good = !inst.empty() && e.translation_m <= 0.01 && e.rotation_deg <= 2.0;
       ok += good;
+      for (const auto& i : inst) {
+        const auto ei = test::ErrorOf(i.T_scene_model, engines[s].T_world_part);
+        wrong_verified += i.verified && (ei.translation_m > 0.02 || ei.rotation_deg > 2.0);
+      }
       if (!good) failed += (failed.empty() ? "" : ", ") + std::to_string(seeds[s]);
-      sum_t += std::min(e.translation_m, 1.0);
-      max_t = std::max(max_t, std::min(e.translation_m, 1.0));
-      sum_r += e.rotation_deg;
-      max_r = std::max(max_r, e.rotation_deg);
+      if (good) {
+        sum_t += e.translation_m;
+        max_t = std::max(max_t, e.translation_m);
+        sum_r += e.rotation_deg;
+        max_r = std::max(max_r, e.rotation_deg);
+      }
       std::fprintf(stderr,
                    "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f free %.2f verified %d | scene pts %zu kp %zu/%zu corr %zu "
                    "groups %zu hyps %zu inst %zu | %.2f s\n",
@@ -102,9 +109,10 @@ int main(int argc, char** argv) {
                        int(i.verified), i.inliers, i.group_size);
         }
     }
-    std::printf("| %s | %d/%d | %.2f | %.2f | %.2f | %.2f | %.2f | %s |\n", vr::ToString(method).c_str(), ok, num_seeds,
-                1e3 * sum_t / num_seeds, 1e3 * max_t, sum_r / num_seeds, max_r, sum_time / num_seeds,
-                failed.empty() ? "-" : failed.c_str());
+    const double n_ok = std::max(1, ok);
+    std::printf("| %s | %d/%d | %.2f / %.2f | %.2f / %.2f | %.2f | %s | %d |\n", vr::ToString(method).c_str(), ok, num_seeds,
+                1e3 * sum_t / n_ok, 1e3 * max_t, sum_r / n_ok, max_r, sum_time / num_seeds,
+                failed.empty() ? "-" : failed.c_str(), wrong_verified);
   }
   return 0;
 }

@@ -101,10 +101,11 @@ DetectConfig DetectConfigForResolution(double r, KeypointMethod method) {
   // (measured, engine seeds 1-10, groups of 4: 12 r 8/10, 10 r 6/10, 8 r 9/10; bench/recognition/RESULTS.md).
   c.shot.support_radius_m = (method == KeypointMethod::kIss ? 8.0 : 12.0) * r;
   c.grouping.consensus_epsilon_m = 2.0 * r;
-  // ISS and SIFT leave fewer true matches than uniform or Harris keypoints: groups of 4 for them (measured over
-  // engine seeds 1-10 with 5 -> 4: ISS 6/10 -> 8/10, SIFT 6/10 -> 7/10, but Harris 10/10 -> 7/10, uniform stays
-  // at 5; bench/recognition/RESULTS.md).
-  c.grouping.min_group_size = method == KeypointMethod::kIss || method == KeypointMethod::kSift ? 4 : 5;
+  // ISS and SIFT leave fewer true matches than uniform or Harris keypoints: smaller groups for them (measured
+  // over engine seeds 1-10 with 5 -> 4: ISS 6/10 -> 8/10, SIFT 6/10 -> 7/10, but Harris 10/10 -> 7/10, uniform
+  // stays at 5; SIFT 4 -> 3: 7/10 -> 8/10, no wrong pose verified, while ISS gains nothing from 3;
+  // bench/recognition/RESULTS.md). Verification (surface and free-space fractions) rejects the extra groups.
+  c.grouping.min_group_size = method == KeypointMethod::kSift ? 3 : method == KeypointMethod::kIss ? 4 : 5;
   c.ransac.inlier_threshold_m = 2.0 * r;
   c.ransac.max_iterations = 500;
   c.icp_refinement.max_correspondence_distance_m = 4.0 * r;

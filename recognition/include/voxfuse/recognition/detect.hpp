@@ -102,9 +102,9 @@ struct DetectStats {
 /// keypoints every 3 r on the scene and 2 r on the model; ISS salient radius 6 r, non-max 1.5 r; Harris radius
 /// 4 r, non-max 1.5 r, threshold 1e-5; SIFT finest scale r, contrast 1e-4, curvature radius 3 r. With ISS,
 /// Harris or SIFT the model keeps uniform keypoints (2 r), each scene descriptor keeps its 6 nearest model
-/// matches; groups need 4 members with ISS and SIFT, 5 otherwise. SHOT support 12 r (8 r with ISS), consensus epsilon and RANSAC inlier
-/// threshold 2 r, near-surface distance and maximum score r. Tuned on the simulator engine at 5 mm voxels
-/// (bench/recognition/eval_detect_sim, bench/recognition/RESULTS.md).
+/// matches; groups need 3 members with SIFT, 4 with ISS, 5 otherwise. SHOT support 12 r (8 r with ISS),
+/// consensus epsilon and RANSAC inlier threshold 2 r, near-surface distance and maximum score r. Tuned on the
+/// simulator engine at 5 mm voxels (bench/recognition/eval_detect_sim, bench/recognition/RESULTS.md).
 DetectConfig DetectConfigForResolution(double resolution_m, KeypointMethod method = KeypointMethod::kUniform);
 
 /// Every instance found, verified ones first, each part ranked by score (best first); duplicates merged.
