@@ -102,7 +102,9 @@ void KdTree::SearchNode(int id, const Eigen::Vector3d& q, double node_sq_dist, E
   SearchNode(near_child, q, node_sq_dist, offset, bound_sq, visit);
   const double old = offset[dim];
   const double far_sq_dist = node_sq_dist - old * old + diff * diff;
-  if (far_sq_dist > bound_sq) return;  // ties (==) still visited so the lowest index wins
+  // Ties (==) are still visited so the lowest index wins; the 1e-12 slack covers the rounding of the incremental
+  // bound, which must never exceed the distance of a point on the cell's boundary.
+  if (far_sq_dist * (1.0 - 1e-12) > bound_sq) return;
   offset[dim] = diff;
   SearchNode(far_child, q, far_sq_dist, offset, bound_sq, visit);
   offset[dim] = old;
