@@ -52,12 +52,21 @@ void BM_Voxfuse_DetectPart(benchmark::State& state) {
   const PointCloud model = io::ReadPointCloud(bench::DataPath(kModel));  // normals estimated inside, as PCL
   const auto config = Config(static_cast<int>(state.range(0)));
   size_t instances = 0;
+  vr::DetectStats st;
   for (auto _ : state) {
-    const auto found = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config);
+    const auto found = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config, &st);
     instances = found.size();
     benchmark::DoNotOptimize(found.data());
   }
   state.counters["instances"] = static_cast<double>(instances);
+  // Wall-clock seconds of the last iteration's stages (DetectStats), for profiling.
+  state.counters["s_prepare"] = st.seconds_prepare;
+  state.counters["s_shot"] = st.seconds_shot;
+  state.counters["s_match"] = st.seconds_match;
+  state.counters["s_group"] = st.seconds_group;
+  state.counters["s_refine"] = st.seconds_refine;
+  state.counters["hyps"] = static_cast<double>(st.hypotheses);
+  state.counters["corr"] = static_cast<double>(st.correspondences);
 }
 
 using PointT = pcl::PointXYZ;
@@ -133,6 +142,6 @@ void BM_Pcl_CorrespondenceGrouping(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_Voxfuse_DetectPart)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Pcl_CorrespondenceGrouping)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Voxfuse_DetectPart)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_Pcl_CorrespondenceGrouping)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 BENCHMARK_MAIN();

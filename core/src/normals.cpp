@@ -7,12 +7,139 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace voxfuse {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Sum and scatter of the offsets d = q - p of a point's neighbours, and their count.
+struct Moments {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+  size_t count = 0;
+  void Add(const Eigen::Vector3d& d) {
+    sum += d;
+    sum_sq.noalias() += d * d.transpose();
+    ++count;
+  }
+};
+
+/// Normal (smallest-eigenvalue eigenvector, oriented to vp) and surface variation from a point's moments;
+/// false when fewer than 3 neighbours or the solver fails.
+bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::Vector3d& vp, Eigen::Vector3d& normal,
+                       float& curvature) {
+  if (m.count < 3) return false;
+  // Covariance about the neighbourhood mean (offsets are taken from p for numerical accuracy far from the origin).
+  const double inv = 1.0 / static_cast<double>(m.count);
+  const Eigen::Vector3d mean = m.sum * inv;
+  const Eigen::Matrix3d cov = m.sum_sq * inv - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  const Eigen::Vector3d evals = solver.eigenvalues().cwiseMax(0.0);  // ascending
+  normal = solver.eigenvectors().col(0);
+  if (!normal.allFinite()) return false;
+  if (normal.dot(vp - p) < 0.0) normal = -normal;
+  const double trace = evals.sum();
+  curvature = trace > 0.0 ? static_cast<float>(evals[0] / trace) : 0.0f;
+  return true;
+}
+
+/// All-neighbours-within-radius normals on a uniform grid of cells one radius wide: points sorted by cell, each
+/// cell's 27-cell neighbourhood gathered once for all of its points (no per-point tree search or sort).
+NormalEstimationResult GridNormals(PointCloud& cloud, const NormalEstimationConfig& config, const Eigen::Vector3d& vp) {
+  const size_t n = cloud.points.size();
+  cloud.normals.assign(n, Eigen::Vector3d::Constant(kNaN));
+  NormalEstimationResult result;
+  result.curvature.assign(n, std::numeric_limits<float>::quiet_NaN());
+  const double r = config.radius_m, r2 = r * r;
+  // Cell keys packed into 64 bits (21 bits per axis, offset so that negative cells stay ordered).
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  for (const auto& p : cloud.points)
+    if (p.allFinite()) lo = lo.cwiseMin(p);
+  constexpr std::int64_t kAxis = 1 << 21;
+  auto cell_of = [&](const Eigen::Vector3d& p) {
+    return Eigen::Array3i(static_cast<int>(std::floor((p.x() - lo.x()) / r)),
+                          static_cast<int>(std::floor((p.y() - lo.y()) / r)),
+                          static_cast<int>(std::floor((p.z() - lo.z()) / r)));
+  };
+  auto key_of = [&](const Eigen::Array3i& c) {
+    return (static_cast<std::int64_t>(c.x()) * kAxis + c.y()) * kAxis + c.z();
+  };
+  std::vector<std::pair<std::int64_t, int>> keyed;
+  keyed.reserve(n);
+  int num_invalid = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = cloud.points[i];
+    if (!p.allFinite()) {
+      ++num_invalid;
+      continue;
+    }
+    const Eigen::Array3i c = cell_of(p);
+    Require((c < kAxis - 1).all(), "EstimateNormals: the cloud spans more than 2^21 radii");
+    keyed.push_back({key_of(c), static_cast<int>(i)});
+  }
+  std::sort(keyed.begin(), keyed.end());
+  // Cells: sorted unique keys and their [begin, end) ranges in `keyed`.
+  std::vector<std::int64_t> cell_key;
+  std::vector<size_t> cell_begin;
+  for (size_t a = 0; a < keyed.size(); ++a)
+    if (a == 0 || keyed[a].first != keyed[a - 1].first) {
+      cell_key.push_back(keyed[a].first);
+      cell_begin.push_back(a);
+    }
+  cell_begin.push_back(keyed.size());
+  std::vector<Eigen::Vector3d> sorted(keyed.size());
+  for (size_t a = 0; a < keyed.size(); ++a) sorted[a] = cloud.points[static_cast<size_t>(keyed[a].second)];
+
+  const long long cells = static_cast<long long>(cell_key.size());
+  const int threads = ThreadCount(config.num_threads);
+#pragma omp parallel num_threads(threads) reduction(+ : num_invalid)
+  {
+    std::vector<std::pair<size_t, size_t>> ranges;
+    std::vector<Moments> moments;
+#pragma omp for schedule(dynamic, 64)
+    for (long long c = 0; c < cells; ++c) {
+      const size_t begin = cell_begin[c], end = cell_begin[c + 1];
+      const Eigen::Array3i cc = cell_of(sorted[begin]);
+      ranges.clear();
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const Eigen::Array3i nc = cc + Eigen::Array3i(dx, dy, dz);
+            if ((nc < 0).any()) continue;
+            const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), key_of(nc));
+            if (it == cell_key.end() || *it != key_of(nc)) continue;
+            const size_t k = static_cast<size_t>(it - cell_key.begin());
+            ranges.push_back({cell_begin[k], cell_begin[k + 1]});
+          }
+      moments.assign(end - begin, Moments{});
+      for (const auto& [nb, ne] : ranges)
+        for (size_t b = nb; b < ne; ++b) {
+          const Eigen::Vector3d& q = sorted[b];
+          for (size_t a = begin; a < end; ++a) {
+            const Eigen::Vector3d d = q - sorted[a];
+            if (d.squaredNorm() <= r2) moments[a - begin].Add(d);
+          }
+        }
+      for (size_t a = begin; a < end; ++a) {
+        const size_t i = static_cast<size_t>(keyed[a].second);
+        Eigen::Vector3d normal;
+        float curvature = 0.0f;
+        if (!NormalFromMoments(moments[a - begin], sorted[a], vp, normal, curvature)) {
+          ++num_invalid;
+          continue;
+        }
+        cloud.normals[i] = normal;
+        result.curvature[i] = curvature;
+      }
+    }
+  }
+  result.num_invalid = num_invalid;
+  return result;
+}
 
 }  // namespace
 
@@ -25,6 +152,14 @@ void OrientNormalsTowards(PointCloud& cloud, const Eigen::Vector3d& viewpoint) {
 
 NormalEstimationResult EstimateNormals(PointCloud& cloud, const NormalEstimationConfig& config,
                                        const std::optional<Eigen::Vector3d>& viewpoint) {
+  Require(config.radius_m > 0.0, "EstimateNormals: radius_m must be > 0");
+  Require(config.max_neighbors >= 0, "EstimateNormals: max_neighbors must be >= 0");
+  if (config.max_neighbors == 0) {
+    const Eigen::Vector3d vp = viewpoint          ? *viewpoint
+                               : cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation())
+                                                      : Eigen::Vector3d::Zero();
+    return GridNormals(cloud, config, vp);
+  }
   const KdTree tree(cloud.points);
   return EstimateNormals(cloud, tree, config, viewpoint);
 }
@@ -66,28 +201,16 @@ NormalEstimationResult EstimateNormals(PointCloud& cloud, const KdTree& tree, co
         ++num_invalid;
         continue;
       }
-      // Covariance about the neighbourhood mean; shift by p first for numerical accuracy far from the origin.
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
-      for (int j : idx) {
-        const Eigen::Vector3d d = cloud.points[j] - p;
-        sum += d;
-        sum_sq.noalias() += d * d.transpose();
-      }
-      const double inv = 1.0 / static_cast<double>(idx.size());
-      const Eigen::Vector3d mean = sum * inv;
-      const Eigen::Matrix3d cov = sum_sq * inv - mean * mean.transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
-      const Eigen::Vector3d evals = solver.eigenvalues().cwiseMax(0.0);  // ascending
-      Eigen::Vector3d normal = solver.eigenvectors().col(0);
-      if (!normal.allFinite()) {
+      Moments m;
+      for (int j : idx) m.Add(cloud.points[j] - p);
+      Eigen::Vector3d normal;
+      float curvature = 0.0f;
+      if (!NormalFromMoments(m, p, vp, normal, curvature)) {
         ++num_invalid;
         continue;
       }
-      if (normal.dot(vp - p) < 0.0) normal = -normal;
       cloud.normals[i] = normal;
-      const double trace = evals.sum();
-      result.curvature[i] = trace > 0.0 ? static_cast<float>(evals[0] / trace) : 0.0f;
+      result.curvature[i] = curvature;
     }
   }
   result.num_invalid = num_invalid;

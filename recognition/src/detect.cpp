@@ -3,6 +3,7 @@
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
 
 #include <omp.h>
 
@@ -11,6 +12,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <cstdio>
+#include <ctime>
+#include <cstdlib>
 
 namespace voxfuse::recognition {
 
@@ -56,6 +60,16 @@ KeypointConfig KeypointThreads(KeypointConfig c, int threads) {
 }
 
 double Seconds(std::chrono::steady_clock::time_point& since) {
+  if (getenv("DT")) {
+    static double last = 0;
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    double now = ts.tv_sec + 1e-9 * ts.tv_nsec;
+    double d = now - last;
+    last = now;
+    since = std::chrono::steady_clock::now();
+    return d;
+  }
   const auto now = std::chrono::steady_clock::now();
   const double s = std::chrono::duration<double>(now - since).count();
   since = now;
@@ -150,7 +164,10 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (long long i = 0; i < n; ++i) {
       double d2 = 0.0;
-      if (scene_tree->Nearest(T_scene_model * model[i], &d2) >= 0 && d2 <= max_d2) dist[i] = std::sqrt(d2);
+      // Bounded search: the same answer as the nearest point filtered by the cut-off, without the long search
+      // for the far model points of a wrong pose.
+      if (scene_tree->Nearest(T_scene_model * model[i], config.cloud_max_distance_m, &d2) >= 0 && d2 <= max_d2)
+        dist[i] = std::sqrt(d2);
     }
   }
   double sum = 0.0;
@@ -174,6 +191,7 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
 std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
                                  DetectStats* stats) {
   Require(!model.empty(), "DetectPart: the model cloud is empty");
+  { auto c0 = std::chrono::steady_clock::now(); Seconds(c0); }
   const int threads = ThreadCount(config.num_threads);
   const auto normals_cfg = WithThreads(config.normals, threads);
   auto clock = std::chrono::steady_clock::now();
@@ -198,14 +216,17 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   if (stats) *stats = st;
   if (surface.size() < 3) return {};
 
+  if (getenv("DT")) fprintf(stderr, "normals %.3f\n", Seconds(clock));
   const KdTree scene_tree(surface.points);
   const KdTree model_tree(model_cloud.points);
+  if (getenv("DT")) fprintf(stderr, "trees %.3f\n", Seconds(clock));
   const auto scene_kp = Gather(surface.points, DetectKeypoints(surface, KeypointThreads(config.scene_keypoints, threads)));
   const auto model_kp =
       Gather(model_cloud.points, DetectKeypoints(model_cloud, KeypointThreads(config.model_keypoints, threads)));
   st.scene_keypoints = scene_kp.size();
   st.model_keypoints = model_kp.size();
   st.seconds_prepare = Seconds(clock);
+  if (getenv("DT")) fprintf(stderr, "kp %.3f pts %zu/%zu kp %zu/%zu\n", st.seconds_prepare, st.scene_points, st.model_points, st.scene_keypoints, st.model_keypoints);
   const auto shot_cfg = WithThreads(config.shot, threads);
   const ShotResult scene_shot = ComputeShot(surface, scene_tree, scene_kp, shot_cfg);
   const ShotResult model_shot = ComputeShot(model_cloud, model_tree, model_kp, shot_cfg);
@@ -213,6 +234,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   const auto corr = MatchDescriptors(View(model_shot), View(scene_shot), WithThreads(config.match, threads));
   st.correspondences = corr.size();
   st.seconds_match = Seconds(clock);
+  if (getenv("DT")) fprintf(stderr, "shot %.3f match %.3f\n", st.seconds_shot, st.seconds_match);
   const auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, config.grouping);
   st.groups = groups.size();
 
@@ -259,23 +281,21 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   st.seconds_group = Seconds(clock);
   if (stats) *stats = st;
 
-  // Cloud scenes: ICP sees only the scene points within reach of the placed model (its bounding sphere plus
-  // the correspondence distance), so each refinement costs O(model) rather than O(scene).
-  Eigen::Vector3d model_centre = Eigen::Vector3d::Zero();
-  for (const auto& p : model_cloud.points) model_centre += p;
-  model_centre /= static_cast<double>(model_cloud.size());
-  double model_radius = 0.0;
-  for (const auto& p : model_cloud.points) model_radius = std::max(model_radius, (p - model_centre).norm());
-  auto scene_near = [&](const Pose& T) {
-    PointCloud local;
-    const double reach = model_radius + std::max(config.icp_refinement.max_correspondence_distance_m,
-                                                 config.icp_refinement.final_correspondence_distance_m);
-    for (int i : scene_tree.RadiusSearch(T * model_centre, reach)) {
-      local.points.push_back(surface.points[i]);
-      local.normals.push_back(surface.normals[i]);
+  // Cloud scenes: point-to-plane ICP against the whole scene on its kd-tree (no per-hypothesis crop or tree),
+  // from the model voxel-downsampled once as IcpPointToPlane would do on every call.
+  const IcpConfig icp_cfg = WithThreads(config.icp_refinement, threads);
+  std::vector<Eigen::Vector3d> icp_source;
+  if (!scene.volume && config.refine) {
+    std::vector<Eigen::Vector3d> down = icp_cfg.source_voxel_m > 0.0
+                                            ? VoxelDownsample(model_cloud, icp_cfg.source_voxel_m).points
+                                            : model_cloud.points;
+    const size_t cap = config.max_refinement_points;
+    if (cap == 0 || down.size() <= cap) {
+      icp_source = std::move(down);
+    } else {
+      for (size_t k = 0; k < cap; ++k) icp_source.push_back(down[k * down.size() / cap]);
     }
-    return local;
-  };
+  }
 
   DetectionScene scored{scene.volume, {}};
   std::vector<Instance> instances;
@@ -287,13 +307,17 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
                                      WithThreads(config.sdf_refinement, threads));
         if (r.points_used > 0) T = r.T_target_source;
       } else {
-        const PointCloud local = scene_near(T);
-        const auto r = IcpPointToPlane(model_cloud, local, T, WithThreads(config.icp_refinement, threads));
+        auto t0 = std::chrono::steady_clock::now();
+        const auto r = RefinePointToPlane(icp_source, surface, scene_tree, T, icp_cfg);
+        double b = Seconds(t0);
+        if (getenv("DT")) fprintf(stderr, "icp %.3f it %d src %zu\n", b, r.iterations, icp_source.size());
         if (r.points_used > 0) T = r.T_target_source;
       }
     }
+    auto t1 = std::chrono::steady_clock::now();
     Instance inst = ScoreInstance(scored, scene.volume ? nullptr : &scene_tree, model_cloud.points, T,
                                   WithThreads(config.verification, threads));
+    if (getenv("DT")) fprintf(stderr, "inl %zu grp %zu score %.3f frac %.3f sc %.4f ver %d t %.4f %.4f %.4f\n", h.inliers, h.group_size, Seconds(t1), inst.surface_fraction, inst.score, int(inst.verified), T.translation().x(), T.translation().y(), T.translation().z());
     if (inst.surface_fraction <= 0.0) continue;  // no model point near any surface: not an instance
     inst.inliers = h.inliers;
     inst.group_size = h.group_size;

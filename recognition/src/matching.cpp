@@ -187,7 +187,13 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
   std::vector<char> keep(scene.count, 0);
   const long long block = 64;
   const long long blocks = (static_cast<long long>(scene.count) + block - 1) / block;
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+#pragma omp parallel num_threads(threads)
+  {
+  // Eigen parallelises a product outside an active parallel region with omp_get_max_threads() threads; this
+  // thread's own ICV set to 1 keeps each block's product on its thread (a nested team per block of a 1-thread
+  // run costs more than the product itself).
+  omp_set_num_threads(1);
+#pragma omp for schedule(dynamic, 1)
   for (long long b = 0; b < blocks; ++b) {
     const size_t begin = static_cast<size_t>(b * block);
     const size_t end = std::min(scene.count, begin + static_cast<size_t>(block));
@@ -244,6 +250,7 @@ std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const 
           extra[r].push_back({exact[e].second, r, exact[e].first});
       }
     }
+  }
   }
   std::vector<Correspondence> out;
   for (size_t s = 0; s < scene.count; ++s) {

@@ -71,6 +71,9 @@ struct DetectConfig {
   SdfRegistrationConfig sdf_refinement; ///< volume scenes
   /// Cloud scenes: start / final correspondence distance [m], iterations, kernel, source (model) voxel [m].
   IcpConfig icp_refinement{0.01, 0.005, 20, RobustKernel{RobustKernelType::kTukey, 0.0}, 0.004};
+  /// Cloud scenes: ICP uses at most this many of the model points left by icp_refinement.source_voxel_m (an
+  /// even stride through them); 0 = all. Verification still scores every model point.
+  size_t max_refinement_points = 1000;
   VerificationConfig verification;
   std::optional<Roi> roi;               ///< keep only scene points inside this region
   /// Instances whose refined poses differ by less than both of these are one instance (the better is kept).
