@@ -37,7 +37,10 @@ bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::
   const double inv = 1.0 / static_cast<double>(m.count);
   const Eigen::Vector3d mean = m.sum * inv;
   const Eigen::Matrix3d cov = m.sum_sq * inv - mean * mean.transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  // Closed-form 3x3 eigen-decomposition (as PCL's eigen33): several times cheaper than the iterative solver
+  // and as accurate for the smallest eigenvector of a surface patch.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(cov);
   const Eigen::Vector3d evals = solver.eigenvalues().cwiseMax(0.0);  // ascending
   normal = solver.eigenvectors().col(0);
   if (!normal.allFinite()) return false;

@@ -3,6 +3,8 @@
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
+
+#include <Eigen/Geometry>
 #include <voxfuse/registration/cloud_prep.hpp>
 
 #include <omp.h>
@@ -12,13 +14,18 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <cstdio>
-#include <ctime>
-#include <cstdlib>
 
 namespace voxfuse::recognition {
 
 namespace {
+
+double Seconds(std::chrono::steady_clock::time_point& since) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = std::chrono::duration<double>(now - since).count();
+  since = now;
+  return s;
+}
+
 
 // Points (with their normals/colors) whose coordinates and, when present, normals are finite.
 PointCloud FiniteOnly(const PointCloud& in) {
@@ -26,6 +33,9 @@ PointCloud FiniteOnly(const PointCloud& in) {
   out.T_cloud_sensor = in.T_cloud_sensor;
   const bool normals = in.HasNormals();
   const bool colors = in.colors.size() == in.points.size();
+  out.points.reserve(in.points.size());
+  if (normals) out.normals.reserve(in.points.size());
+  if (colors) out.colors.reserve(in.points.size());
   for (size_t i = 0; i < in.points.size(); ++i) {
     if (!in.points[i].allFinite() || (normals && !in.normals[i].allFinite())) continue;
     out.points.push_back(in.points[i]);
@@ -39,7 +49,7 @@ PointCloud FiniteOnly(const PointCloud& in) {
 PointCloud WithNormals(const PointCloud& in, const NormalEstimationConfig& config) {
   PointCloud cloud = FiniteOnly(in);
   if (cloud.HasNormals() || cloud.empty()) return cloud;
-  EstimateNormals(cloud, config);
+  if (EstimateNormals(cloud, config).num_invalid == 0) return cloud;
   return FiniteOnly(cloud);
 }
 
@@ -57,23 +67,6 @@ Config WithThreads(Config c, int threads) {
 KeypointConfig KeypointThreads(KeypointConfig c, int threads) {
   c.iss.num_threads = c.harris.num_threads = c.sift.num_threads = threads;
   return c;
-}
-
-double Seconds(std::chrono::steady_clock::time_point& since) {
-  if (getenv("DT")) {
-    static double last = 0;
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    double now = ts.tv_sec + 1e-9 * ts.tv_nsec;
-    double d = now - last;
-    last = now;
-    since = std::chrono::steady_clock::now();
-    return d;
-  }
-  const auto now = std::chrono::steady_clock::now();
-  const double s = std::chrono::duration<double>(now - since).count();
-  since = now;
-  return s;
 }
 
 bool RankBefore(const Instance& a, const Instance& b) {
@@ -136,8 +129,12 @@ double RotationDistanceDeg(const Pose& a, const Pose& b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
-Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
-                       const Pose& T_scene_model, const VerificationConfig& config) {
+namespace {
+
+// ScoreInstance on either a volume or the points a kd-tree was built on (`scene_points`, used to warm-start the
+// nearest-neighbour searches; may be null).
+Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>* scene_points,
+               const std::vector<Eigen::Vector3d>& model, const Pose& T_scene_model, const VerificationConfig& config) {
   Instance inst;
   inst.T_scene_model = T_scene_model;
   const long long n = static_cast<long long>(model.size());
@@ -145,11 +142,11 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
   std::vector<double> dist(model.size(), -1.0);  // -1 = unobserved / no scene point close enough
   std::vector<char> free_space(model.size(), 0);
   const int threads = ThreadCount(config.num_threads);
-  if (scene.volume) {
-    const double free_m = config.free_space_m > 0.0 ? config.free_space_m : 0.5 * scene.volume->truncation_m();
+  if (volume) {
+    const double free_m = config.free_space_m > 0.0 ? config.free_space_m : 0.5 * volume->truncation_m();
 #pragma omp parallel num_threads(threads)
     {
-      SdfSampler sampler(*scene.volume);
+      SdfSampler sampler(*volume);
 #pragma omp for schedule(static)
       for (long long i = 0; i < n; ++i) {
         const auto s = sampler.Sample(T_scene_model * model[i], config.min_weight);
@@ -160,14 +157,26 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
     }
   } else {
     Require(scene_tree != nullptr, "ScoreInstance: a cloud scene needs its kd-tree");
-    const double max_d2 = config.cloud_max_distance_m * config.cloud_max_distance_m;
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (long long i = 0; i < n; ++i) {
-      double d2 = 0.0;
-      // Bounded search: the same answer as the nearest point filtered by the cut-off, without the long search
-      // for the far model points of a wrong pose.
-      if (scene_tree->Nearest(T_scene_model * model[i], config.cloud_max_distance_m, &d2) >= 0 && d2 <= max_d2)
+    const double max_d = config.cloud_max_distance_m;
+    // Bounded nearest-neighbour searches (exact: the nearest scene point within the cut-off). Model points come
+    // in chunks of neighbouring points; within a chunk each search is bounded by the distance to the previous
+    // point's match too, which can only exclude points farther than some scene point, so the answer is unchanged.
+    const long long chunk = 256;
+    const long long chunks = (n + chunk - 1) / chunk;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (long long c = 0; c < chunks; ++c) {
+      int previous = -1;
+      for (long long i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) {
+        const Eigen::Vector3d q = T_scene_model * model[i];
+        double bound = max_d;
+        if (previous >= 0 && scene_points && static_cast<size_t>(previous) < scene_points->size())
+          bound = std::min(bound, ((*scene_points)[static_cast<size_t>(previous)] - q).norm() * (1.0 + 1e-9) + 1e-12);
+        double d2 = 0.0;
+        const int j = scene_tree->Nearest(q, bound, &d2);
+        if (j < 0) continue;
+        previous = j;
         dist[i] = std::sqrt(d2);
+      }
     }
   }
   double sum = 0.0;
@@ -188,10 +197,16 @@ Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, co
   return inst;
 }
 
+}  // namespace
+
+Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
+                       const Pose& T_scene_model, const VerificationConfig& config) {
+  return Score(scene.volume, scene_tree, scene.volume ? nullptr : &scene.cloud.points, model, T_scene_model, config);
+}
+
 std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
                                  DetectStats* stats) {
   Require(!model.empty(), "DetectPart: the model cloud is empty");
-  { auto c0 = std::chrono::steady_clock::now(); Seconds(c0); }
   const int threads = ThreadCount(config.num_threads);
   const auto normals_cfg = WithThreads(config.normals, threads);
   auto clock = std::chrono::steady_clock::now();
@@ -216,17 +231,14 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   if (stats) *stats = st;
   if (surface.size() < 3) return {};
 
-  if (getenv("DT")) fprintf(stderr, "normals %.3f\n", Seconds(clock));
   const KdTree scene_tree(surface.points);
   const KdTree model_tree(model_cloud.points);
-  if (getenv("DT")) fprintf(stderr, "trees %.3f\n", Seconds(clock));
   const auto scene_kp = Gather(surface.points, DetectKeypoints(surface, KeypointThreads(config.scene_keypoints, threads)));
   const auto model_kp =
       Gather(model_cloud.points, DetectKeypoints(model_cloud, KeypointThreads(config.model_keypoints, threads)));
   st.scene_keypoints = scene_kp.size();
   st.model_keypoints = model_kp.size();
   st.seconds_prepare = Seconds(clock);
-  if (getenv("DT")) fprintf(stderr, "kp %.3f pts %zu/%zu kp %zu/%zu\n", st.seconds_prepare, st.scene_points, st.model_points, st.scene_keypoints, st.model_keypoints);
   const auto shot_cfg = WithThreads(config.shot, threads);
   const ShotResult scene_shot = ComputeShot(surface, scene_tree, scene_kp, shot_cfg);
   const ShotResult model_shot = ComputeShot(model_cloud, model_tree, model_kp, shot_cfg);
@@ -234,7 +246,6 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   const auto corr = MatchDescriptors(View(model_shot), View(scene_shot), WithThreads(config.match, threads));
   st.correspondences = corr.size();
   st.seconds_match = Seconds(clock);
-  if (getenv("DT")) fprintf(stderr, "shot %.3f match %.3f\n", st.seconds_shot, st.seconds_match);
   const auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, config.grouping);
   st.groups = groups.size();
 
@@ -290,14 +301,21 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
                                             ? VoxelDownsample(model_cloud, icp_cfg.source_voxel_m).points
                                             : model_cloud.points;
     const size_t cap = config.max_refinement_points;
-    if (cap == 0 || down.size() <= cap) {
-      icp_source = std::move(down);
-    } else {
-      for (size_t k = 0; k < cap; ++k) icp_source.push_back(down[k * down.size() / cap]);
+    // Over the cap: a coarser voxel grid, enlarged until at most `cap` points remain (spatially even, unlike a
+    // stride through the grid order).
+    double voxel = icp_cfg.source_voxel_m > 0.0 ? icp_cfg.source_voxel_m : 0.0;
+    if (cap > 0 && down.size() > cap && voxel <= 0.0) {
+      Eigen::AlignedBox3d box;
+      for (const auto& p : model_cloud.points) box.extend(p);
+      voxel = box.diagonal().norm() / std::sqrt(static_cast<double>(cap));
     }
+    while (cap > 0 && down.size() > cap) {
+      voxel *= std::max(1.05, std::sqrt(static_cast<double>(down.size()) / static_cast<double>(cap)));
+      down = VoxelDownsample(model_cloud, voxel).points;
+    }
+    icp_source = std::move(down);
   }
 
-  DetectionScene scored{scene.volume, {}};
   std::vector<Instance> instances;
   for (const auto& h : hyps) {
     Pose T = h.T;
@@ -307,17 +325,12 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
                                      WithThreads(config.sdf_refinement, threads));
         if (r.points_used > 0) T = r.T_target_source;
       } else {
-        auto t0 = std::chrono::steady_clock::now();
         const auto r = RefinePointToPlane(icp_source, surface, scene_tree, T, icp_cfg);
-        double b = Seconds(t0);
-        if (getenv("DT")) fprintf(stderr, "icp %.3f it %d src %zu\n", b, r.iterations, icp_source.size());
         if (r.points_used > 0) T = r.T_target_source;
       }
     }
-    auto t1 = std::chrono::steady_clock::now();
-    Instance inst = ScoreInstance(scored, scene.volume ? nullptr : &scene_tree, model_cloud.points, T,
-                                  WithThreads(config.verification, threads));
-    if (getenv("DT")) fprintf(stderr, "inl %zu grp %zu score %.3f frac %.3f sc %.4f ver %d t %.4f %.4f %.4f\n", h.inliers, h.group_size, Seconds(t1), inst.surface_fraction, inst.score, int(inst.verified), T.translation().x(), T.translation().y(), T.translation().z());
+    Instance inst = Score(scene.volume, scene.volume ? nullptr : &scene_tree, &surface.points, model_cloud.points, T,
+                          WithThreads(config.verification, threads));
     if (inst.surface_fraction <= 0.0) continue;  // no model point near any surface: not an instance
     inst.inliers = h.inliers;
     inst.group_size = h.group_size;
