@@ -1,8 +1,17 @@
-// Whole detection (normals, uniform keypoints, SHOT, descriptor matching, geometric-consistency grouping with
-// RANSAC) on PCL's correspondence-grouping tutorial scene: voxfuse's DetectPart against PCL 1.13's
-// NormalEstimationOMP + UniformSampling + SHOTEstimationOMP + KdTreeFLANN + GeometricConsistencyGrouping, with
-// the tutorial's parameters and the same thread count. voxfuse also refines (point-to-plane ICP) and
-// verifies every instance, which PCL's pipeline does not.
+// Whole detection on PCL's correspondence-grouping tutorial scene (milk_cartoon_all_small_clorox.pcd, 235k finite
+// points; model milk.pcd, 13.7k points), the tutorial's parameters (normal radius 6 mm, uniform keypoints every
+// 1 cm on the model and 3 cm on the scene, SHOT radius 2 cm, descriptor threshold 0.25, consensus 1 cm, groups of
+// 5), the same thread count on both sides; the timed loop starts from the loaded clouds on both sides.
+//  - PCL 1.13: NormalEstimationOMP (model and scene) + UniformSampling + SHOTEstimationOMP + KdTreeFLANN nearest
+//    descriptor + GeometricConsistencyGrouping::recognize (grouping, then a RANSAC pose per group). No refinement,
+//    no verification.
+//  - voxfuse DetectPart: drops non-finite points, PCA normals (model and scene) + uniform keypoints + SHOT +
+//    exact nearest descriptor + geometric-consistency grouping + RANSAC per group, then for EVERY hypothesis
+//    (15 here) point-to-plane ICP (1 cm -> 5 mm, on at most 1000 evenly voxelised model points) and verification
+//    of all 13.7k model points against the scene (mean truncated nearest-neighbour distance, surface fraction),
+//    ranking and duplicate merging. It does strictly more work than PCL's pipeline.
+// Both report process CPU time (all threads) next to wall time; the counters give voxfuse's stage times (wall
+// seconds of the last iteration) and the best instance's pose and score (equal for 1 and 2 threads).
 #include <bench_data.hpp>
 
 #include <voxfuse/io/point_cloud_io.hpp>
@@ -21,6 +30,7 @@
 #include <pcl/recognition/cg/geometric_consistency.h>
 
 #include <cmath>
+#include <vector>
 
 namespace vr = voxfuse::recognition;
 using namespace voxfuse;
@@ -51,14 +61,21 @@ void BM_Voxfuse_DetectPart(benchmark::State& state) {
   const PointCloud scene = io::ReadPointCloud(bench::DataPath(kScene));
   const PointCloud model = io::ReadPointCloud(bench::DataPath(kModel));  // normals estimated inside, as PCL
   const auto config = Config(static_cast<int>(state.range(0)));
-  size_t instances = 0;
+  std::vector<vr::Instance> found;
   vr::DetectStats st;
   for (auto _ : state) {
-    const auto found = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config, &st);
-    instances = found.size();
+    found = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config, &st);
     benchmark::DoNotOptimize(found.data());
   }
-  state.counters["instances"] = static_cast<double>(instances);
+  size_t verified = 0;
+  for (const auto& inst : found) verified += inst.verified;
+  state.counters["instances"] = static_cast<double>(found.size());
+  state.counters["verified"] = static_cast<double>(verified);
+  if (!found.empty()) {
+    state.counters["best_tx_mm"] = 1e3 * found.front().T_scene_model.translation().x();
+    state.counters["best_score_mm"] = 1e3 * found.front().score;
+    state.counters["best_frac"] = found.front().surface_fraction;
+  }
   // Wall-clock seconds of the last iteration's stages (DetectStats), for profiling.
   state.counters["s_prepare"] = st.seconds_prepare;
   state.counters["s_shot"] = st.seconds_shot;
