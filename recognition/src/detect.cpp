@@ -307,7 +307,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
     if (cap > 0 && down.size() > cap && voxel <= 0.0) {
       Eigen::AlignedBox3d box;
       for (const auto& p : model_cloud.points) box.extend(p);
-      voxel = box.diagonal().norm() / std::sqrt(static_cast<double>(cap));
+      voxel = std::max(1e-6, box.diagonal().norm() / std::sqrt(static_cast<double>(cap)));
     }
     while (cap > 0 && down.size() > cap) {
       voxel *= std::max(1.05, std::sqrt(static_cast<double>(down.size()) / static_cast<double>(cap)));

@@ -27,6 +27,10 @@ struct NormalEstimationResult {
 /// neighbourhood covariance (centred at the neighbourhood mean, as PCL's NormalEstimation), flipped so
 /// that dot(n, viewpoint - p) >= 0. The viewpoint defaults to the translation of `cloud.T_cloud_sensor`,
 /// else the origin. Points with fewer than 3 neighbours get a NaN normal and are counted in the result.
+/// With max_neighbors = 0 the neighbourhoods come from a uniform grid of cells one radius wide (points sorted by
+/// cell, each cell's 27 neighbours gathered once for all its points), not from a kd-tree: the same neighbours,
+/// summed in cell order (results agree with the kd-tree overload to rounding), deterministic for any thread count.
+/// The 3x3 eigen-decomposition (both overloads) is the closed form, as PCL's eigen33.
 /// @throw voxfuse::Error if radius_m <= 0 or max_neighbors < 0.
 NormalEstimationResult EstimateNormals(PointCloud& cloud, const NormalEstimationConfig& config,
                                        const std::optional<Eigen::Vector3d>& viewpoint = std::nullopt);

@@ -71,8 +71,10 @@ struct DetectConfig {
   SdfRegistrationConfig sdf_refinement; ///< volume scenes
   /// Cloud scenes: start / final correspondence distance [m], iterations, kernel, source (model) voxel [m].
   IcpConfig icp_refinement{0.01, 0.005, 20, RobustKernel{RobustKernelType::kTukey, 0.0}, 0.004};
-  /// Cloud scenes: ICP uses at most this many of the model points left by icp_refinement.source_voxel_m (an
-  /// even stride through them); 0 = all. Verification still scores every model point.
+  /// Cloud scenes: ICP uses at most this many model points: the icp_refinement.source_voxel_m grid, coarsened
+  /// until this many or fewer remain (spatially even); 0 = no cap. Verification still scores every model point.
+  /// (Measured on PCL's milk-carton scene: the true pose's score and surface fraction are unchanged, 0.17 mm and
+  /// 1.0, at a quarter of the ICP time; bench/recognition/bench_detect.)
   size_t max_refinement_points = 1000;
   VerificationConfig verification;
   std::optional<Roi> roi;               ///< keep only scene points inside this region
