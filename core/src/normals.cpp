@@ -18,12 +18,18 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Sum and scatter of the offsets d = q - p of a point's neighbours, and their count.
 struct Moments {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+  double x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;  // sums of d and of d d^T
   size_t count = 0;
   void Add(const Eigen::Vector3d& d) {
-    sum += d;
-    sum_sq.noalias() += d * d.transpose();
+    x += d.x();
+    y += d.y();
+    z += d.z();
+    xx += d.x() * d.x();
+    xy += d.x() * d.y();
+    xz += d.x() * d.z();
+    yy += d.y() * d.y();
+    yz += d.y() * d.z();
+    zz += d.z() * d.z();
     ++count;
   }
 };
@@ -35,8 +41,10 @@ bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::
   if (m.count < 3) return false;
   // Covariance about the neighbourhood mean (offsets are taken from p for numerical accuracy far from the origin).
   const double inv = 1.0 / static_cast<double>(m.count);
-  const Eigen::Vector3d mean = m.sum * inv;
-  const Eigen::Matrix3d cov = m.sum_sq * inv - mean * mean.transpose();
+  const Eigen::Vector3d mean = Eigen::Vector3d(m.x, m.y, m.z) * inv;
+  Eigen::Matrix3d sum_sq;
+  sum_sq << m.xx, m.xy, m.xz, m.xy, m.yy, m.yz, m.xz, m.yz, m.zz;
+  const Eigen::Matrix3d cov = sum_sq * inv - mean * mean.transpose();
   // Closed-form 3x3 eigen-decomposition (as PCL's eigen33): several times cheaper than the iterative solver
   // and as accurate for the smallest eigenvector of a surface patch.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
@@ -108,16 +116,20 @@ NormalEstimationResult GridNormals(PointCloud& cloud, const NormalEstimationConf
       const size_t begin = cell_begin[c], end = cell_begin[c + 1];
       const Eigen::Array3i cc = cell_of(sorted[begin]);
       ranges.clear();
+      // For each of the 9 (dx, dy) columns the cells dz = -1..1 have consecutive keys, so their points are one
+      // contiguous range of `sorted`.
       for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            const Eigen::Array3i nc = cc + Eigen::Array3i(dx, dy, dz);
-            if ((nc < 0).any()) continue;
-            const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), key_of(nc));
-            if (it == cell_key.end() || *it != key_of(nc)) continue;
-            const size_t k = static_cast<size_t>(it - cell_key.begin());
-            ranges.push_back({cell_begin[k], cell_begin[k + 1]});
-          }
+        for (int dy = -1; dy <= 1; ++dy) {
+          const Eigen::Array3i nc = cc + Eigen::Array3i(dx, dy, -1);
+          if (nc.x() < 0 || nc.y() < 0) continue;
+          const std::int64_t k_lo = key_of(Eigen::Array3i(nc.x(), nc.y(), std::max(0, nc.z())));
+          const std::int64_t k_hi = key_of(nc) + 2;
+          const auto first = std::lower_bound(cell_key.begin(), cell_key.end(), k_lo);
+          const auto last = std::upper_bound(first, cell_key.end(), k_hi);
+          if (first == last) continue;
+          ranges.push_back({cell_begin[static_cast<size_t>(first - cell_key.begin())],
+                            cell_begin[static_cast<size_t>(last - cell_key.begin())]});
+        }
       moments.assign(end - begin, Moments{});
       for (const auto& [nb, ne] : ranges)
         for (size_t b = nb; b < ne; ++b) {

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 namespace voxfuse::recognition {
 
@@ -316,26 +317,40 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
     icp_source = std::move(down);
   }
 
-  std::vector<Instance> instances;
-  for (const auto& h : hyps) {
+  // Refine and verify every hypothesis. Cloud scenes: one hypothesis per thread (each serial inside, so one
+  // parallel region for the stage instead of several per ICP step); every stage's result is independent of the
+  // thread count, so the instances are too.
+  std::vector<std::optional<Instance>> refined(hyps.size());
+  auto refine_one = [&](size_t k, int inner_threads) {
+    const auto& h = hyps[k];
     Pose T = h.T;
     if (config.refine) {
       if (scene.volume) {
         const auto r = RegisterToSdf(*scene.volume, model_cloud.points, T,
-                                     WithThreads(config.sdf_refinement, threads));
+                                     WithThreads(config.sdf_refinement, inner_threads));
         if (r.points_used > 0) T = r.T_target_source;
       } else {
-        const auto r = RefinePointToPlane(icp_source, surface, scene_tree, T, icp_cfg);
+        const auto r = RefinePointToPlane(icp_source, surface, scene_tree, T, WithThreads(icp_cfg, inner_threads));
         if (r.points_used > 0) T = r.T_target_source;
       }
     }
     Instance inst = Score(scene.volume, scene.volume ? nullptr : &scene_tree, &surface.points, model_cloud.points, T,
-                          WithThreads(config.verification, threads));
-    if (inst.surface_fraction <= 0.0) continue;  // no model point near any surface: not an instance
+                          WithThreads(config.verification, inner_threads));
+    if (inst.surface_fraction <= 0.0) return;  // no model point near any surface: not an instance
     inst.inliers = h.inliers;
     inst.group_size = h.group_size;
-    instances.push_back(inst);
+    refined[k] = inst;
+  };
+  if (scene.volume) {
+    for (size_t k = 0; k < hyps.size(); ++k) refine_one(k, threads);
+  } else {
+    const long long count = static_cast<long long>(hyps.size());
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (long long k = 0; k < count; ++k) refine_one(static_cast<size_t>(k), 1);
   }
+  std::vector<Instance> instances;
+  for (const auto& r : refined)
+    if (r) instances.push_back(*r);
   st.seconds_refine = Seconds(clock);
   if (stats) *stats = st;
   std::stable_sort(instances.begin(), instances.end(), RankBefore);
