@@ -58,6 +58,17 @@ bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::
   return true;
 }
 
+/// Point i's normal and curvature from its neighbourhood moments; false (left NaN) when degenerate.
+bool StoreNormal(const Moments& m, const Eigen::Vector3d& p, const Eigen::Vector3d& vp, size_t i, PointCloud& cloud,
+                 NormalEstimationResult& result) {
+  Eigen::Vector3d normal;
+  float curvature = 0.0f;
+  if (!NormalFromMoments(m, p, vp, normal, curvature)) return false;
+  cloud.normals[i] = normal;
+  result.curvature[i] = curvature;
+  return true;
+}
+
 /// All-neighbours-within-radius normals on a uniform grid of cells one radius wide: points sorted by cell, each
 /// cell's 27-cell neighbourhood gathered once for all of its points (no per-point tree search or sort).
 NormalEstimationResult GridNormals(PointCloud& cloud, const NormalEstimationConfig& config, const Eigen::Vector3d& vp) {
@@ -139,21 +150,19 @@ NormalEstimationResult GridNormals(PointCloud& cloud, const NormalEstimationConf
             if (d.squaredNorm() <= r2) moments[a - begin].Add(d);
           }
         }
-      for (size_t a = begin; a < end; ++a) {
-        const size_t i = static_cast<size_t>(keyed[a].second);
-        Eigen::Vector3d normal;
-        float curvature = 0.0f;
-        if (!NormalFromMoments(moments[a - begin], sorted[a], vp, normal, curvature)) {
+      for (size_t a = begin; a < end; ++a)
+        if (!StoreNormal(moments[a - begin], sorted[a], vp, static_cast<size_t>(keyed[a].second), cloud, result))
           ++num_invalid;
-          continue;
-        }
-        cloud.normals[i] = normal;
-        result.curvature[i] = curvature;
-      }
     }
   }
   result.num_invalid = num_invalid;
   return result;
+}
+
+/// The given viewpoint, else the cloud's sensor position, else the origin.
+Eigen::Vector3d ViewpointOf(const PointCloud& cloud, const std::optional<Eigen::Vector3d>& viewpoint) {
+  if (viewpoint) return *viewpoint;
+  return cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
 }
 
 }  // namespace
@@ -169,12 +178,7 @@ NormalEstimationResult EstimateNormals(PointCloud& cloud, const NormalEstimation
                                        const std::optional<Eigen::Vector3d>& viewpoint) {
   Require(config.radius_m > 0.0, "EstimateNormals: radius_m must be > 0");
   Require(config.max_neighbors >= 0, "EstimateNormals: max_neighbors must be >= 0");
-  if (config.max_neighbors == 0) {
-    const Eigen::Vector3d vp = viewpoint          ? *viewpoint
-                               : cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation())
-                                                      : Eigen::Vector3d::Zero();
-    return GridNormals(cloud, config, vp);
-  }
+  if (config.max_neighbors == 0) return GridNormals(cloud, config, ViewpointOf(cloud, viewpoint));
   const KdTree tree(cloud.points);
   return EstimateNormals(cloud, tree, config, viewpoint);
 }
@@ -183,9 +187,7 @@ NormalEstimationResult EstimateNormals(PointCloud& cloud, const KdTree& tree, co
                                        const std::optional<Eigen::Vector3d>& viewpoint) {
   Require(config.radius_m > 0.0, "EstimateNormals: radius_m must be > 0");
   Require(config.max_neighbors >= 0, "EstimateNormals: max_neighbors must be >= 0");
-  const Eigen::Vector3d vp = viewpoint          ? *viewpoint
-                             : cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation())
-                                                    : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d vp = ViewpointOf(cloud, viewpoint);
   const int n = static_cast<int>(cloud.points.size());
   cloud.normals.assign(n, Eigen::Vector3d::Constant(kNaN));
   NormalEstimationResult result;
@@ -218,14 +220,7 @@ NormalEstimationResult EstimateNormals(PointCloud& cloud, const KdTree& tree, co
       }
       Moments m;
       for (int j : idx) m.Add(cloud.points[j] - p);
-      Eigen::Vector3d normal;
-      float curvature = 0.0f;
-      if (!NormalFromMoments(m, p, vp, normal, curvature)) {
-        ++num_invalid;
-        continue;
-      }
-      cloud.normals[i] = normal;
-      result.curvature[i] = curvature;
+      if (!StoreNormal(m, p, vp, static_cast<size_t>(i), cloud, result)) ++num_invalid;
     }
   }
   result.num_invalid = num_invalid;

@@ -330,7 +330,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
                                      WithThreads(config.sdf_refinement, inner_threads));
         if (r.points_used > 0) T = r.T_target_source;
       } else {
-        const auto r = RefinePointToPlane(icp_source, surface, scene_tree, T, WithThreads(icp_cfg, inner_threads));
+        const auto r = IcpPointToPlane(icp_source, surface, scene_tree, T, WithThreads(icp_cfg, inner_threads));
         if (r.points_used > 0) T = r.T_target_source;
       }
     }

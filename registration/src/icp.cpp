@@ -49,7 +49,7 @@ class LazyPlanes {
   }
   static detail::LocalPlane FromNormal(const Eigen::Vector3d& n, double eps) {
     detail::LocalPlane lp;
-    if (n.squaredNorm() < 0.5) return lp;
+    if (!(n.squaredNorm() >= 0.5)) return lp;  // zero or NaN: no plane
     lp.normal = n.normalized();
     lp.cov = Eigen::Matrix3d::Identity() - (1.0 - eps) * lp.normal * lp.normal.transpose();
     lp.valid = true;
@@ -281,6 +281,23 @@ RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& t
         system.AddBlock(q, M, e, kernel.Weight(e.norm()), pt.normal.dot(e));
         return true;
       });
+}
+
+RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
+                                   const KdTree& target_tree, const Pose& T_target_source_init,
+                                   const IcpConfig& config) {
+  Validate(config);
+  Require(target.HasNormals(), "IcpPointToPlane: the target cloud has no normals");
+  return RunIcp(source, target, target_tree, T_target_source_init, config, [](const std::vector<int>&) {},
+                [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+                  const Eigen::Vector3d& n_raw = target.normals[static_cast<size_t>(j)];
+                  if (!(n_raw.squaredNorm() >= 0.5)) return false;  // no plane there
+                  const Eigen::Vector3d n = n_raw.normalized();
+                  const Eigen::Vector3d q = T * source[i];
+                  const double r = n.dot(q - target.points[static_cast<size_t>(j)]);
+                  system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(r));
+                  return true;
+                });
 }
 
 }  // namespace voxfuse

@@ -51,15 +51,4 @@ RansacResult EstimatePoseRansac(const std::vector<Eigen::Vector3d>& model_points
                                 const std::vector<Correspondence>& correspondences,
                                 const RansacConfig& config = {}, const std::vector<size_t>& subset = {});
 
-/// Point-to-plane ICP of `source` points (used as given: no voxel downsampling) against a target cloud with
-/// normals, reusing a kd-tree built on exactly target.points. The same objective, stages and convergence as
-/// IcpPointToPlane with `config` (coarse-to-fine correspondence distance, strided coarse stages, robust kernel,
-/// Gauss-Newton), but no per-call tree or crop: each nearest-neighbour query is warm-started by the distance to
-/// the point's previous match, which bounds the search without changing its answer. Targets with a non-unit
-/// normal (squared norm < 0.5) are not used as planes. Deterministic for any thread count.
-/// @throw voxfuse::Error when the target has no normals or the config is invalid.
-RegistrationResult RefinePointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
-                                      const KdTree& target_tree, const Pose& T_target_source_init,
-                                      const IcpConfig& config);
-
 }  // namespace voxfuse::recognition

@@ -1,6 +1,7 @@
 // Cloud-to-cloud ICP, point-to-point and point-to-plane, on the shared robust Gauss-Newton step.
 #pragma once
 
+#include <voxfuse/core/kdtree.hpp>
 #include <voxfuse/core/types.hpp>
 #include <voxfuse/registration/result.hpp>
 #include <voxfuse/registration/robust_kernel.hpp>
@@ -51,5 +52,14 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 /// @throw voxfuse::Error on an invalid config.
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
                                    const Pose& T_target_source_init, const IcpConfig& config = {});
+
+/// Point-to-plane ICP (n_t . e) of `source` points, used as given, against a target with normals and a kd-tree
+/// the caller built on exactly target.points, so that many calls against one target (e.g. every detection
+/// hypothesis in a scene) build nothing. Same stages, kernel and convergence as above; source_voxel_m,
+/// min_range_m and plane_objective do not apply. Target normals with squared norm < 0.5 are not used as planes.
+/// @throw voxfuse::Error when the target has no normals or the config is invalid.
+RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
+                                   const KdTree& target_tree, const Pose& T_target_source_init,
+                                   const IcpConfig& config = {});
 
 }  // namespace voxfuse
