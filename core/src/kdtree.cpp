@@ -31,6 +31,8 @@ KdTree::KdTree(const std::vector<Eigen::Vector3d>& points, int leaf_size) {
   if (tree_points_.empty()) return;
   nodes_.reserve(2 * (tree_points_.size() / leaf_size + 1));
   Build(0, static_cast<int>(tree_points_.size()), leaf_size);  // permutes tree_points_ and original_index_
+  tree_position_.assign(points.size(), -1);
+  for (size_t t = 0; t < original_index_.size(); ++t) tree_position_[static_cast<size_t>(original_index_[t])] = static_cast<int>(t);
 }
 
 int KdTree::Build(int begin, int end, int leaf_size) {
@@ -214,6 +216,17 @@ int KdTree::Nearest(const Eigen::Vector3d& q, double max_distance_m, double* sq_
   }
   if (sq_dist_m2) *sq_dist_m2 = best.sq_dist;
   return best.index;
+}
+
+int KdTree::Nearest(const Eigen::Vector3d& q, double max_distance_m, int near_index, double* sq_dist_m2) const {
+  double bound = max_distance_m;
+  if (near_index >= 0 && static_cast<size_t>(near_index) < tree_position_.size() &&
+      tree_position_[static_cast<size_t>(near_index)] >= 0 && q.allFinite()) {
+    // Widened by a few ulps so that rounding never cuts off the near point itself.
+    const Eigen::Vector3d& p = tree_points_[static_cast<size_t>(tree_position_[static_cast<size_t>(near_index)])];
+    bound = std::min(bound, (p - q).norm() * (1.0 + 1e-9) + 1e-12);
+  }
+  return Nearest(q, bound, sq_dist_m2);
 }
 
 int KdTree::Nearest(const Eigen::Vector3d& q, double* sq_dist_m2) const {

@@ -132,10 +132,9 @@ double RotationDistanceDeg(const Pose& a, const Pose& b) {
 
 namespace {
 
-// ScoreInstance on either a volume or the points a kd-tree was built on (`scene_points`, used to warm-start the
-// nearest-neighbour searches; may be null).
-Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>* scene_points,
-               const std::vector<Eigen::Vector3d>& model, const Pose& T_scene_model, const VerificationConfig& config) {
+// ScoreInstance on either a volume or a cloud's kd-tree.
+Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
+               const Pose& T_scene_model, const VerificationConfig& config) {
   Instance inst;
   inst.T_scene_model = T_scene_model;
   const long long n = static_cast<long long>(model.size());
@@ -168,12 +167,8 @@ Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector
     for (long long c = 0; c < chunks; ++c) {
       int previous = -1;
       for (long long i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) {
-        const Eigen::Vector3d q = T_scene_model * model[i];
-        double bound = max_d;
-        if (previous >= 0 && scene_points && static_cast<size_t>(previous) < scene_points->size())
-          bound = std::min(bound, ((*scene_points)[static_cast<size_t>(previous)] - q).norm() * (1.0 + 1e-9) + 1e-12);
         double d2 = 0.0;
-        const int j = scene_tree->Nearest(q, bound, &d2);
+        const int j = scene_tree->Nearest(T_scene_model * model[i], max_d, previous, &d2);
         if (j < 0) continue;
         previous = j;
         dist[i] = std::sqrt(d2);
@@ -202,7 +197,7 @@ Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector
 
 Instance ScoreInstance(const DetectionScene& scene, const KdTree* scene_tree, const std::vector<Eigen::Vector3d>& model,
                        const Pose& T_scene_model, const VerificationConfig& config) {
-  return Score(scene.volume, scene_tree, scene.volume ? nullptr : &scene.cloud.points, model, T_scene_model, config);
+  return Score(scene.volume, scene_tree, model, T_scene_model, config);
 }
 
 std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& model, const DetectConfig& config,
@@ -334,7 +329,7 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
         if (r.points_used > 0) T = r.T_target_source;
       }
     }
-    Instance inst = Score(scene.volume, scene.volume ? nullptr : &scene_tree, &surface.points, model_cloud.points, T,
+    Instance inst = Score(scene.volume, scene.volume ? nullptr : &scene_tree, model_cloud.points, T,
                           WithThreads(config.verification, inner_threads));
     if (inst.surface_fraction <= 0.0) return;  // no model point near any surface: not an instance
     inst.inliers = h.inliers;

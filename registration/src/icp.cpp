@@ -159,11 +159,7 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
       for (long i = 0; i < static_cast<long>(count); ++i) {
         const Eigen::Vector3d q = T * src[static_cast<size_t>(i) * stride];
         int& match = matches[static_cast<size_t>(i)];
-        // The previous match bounds the new nearest distance: a tight start prunes most of the search and
-        // cannot change its result (the bound is widened by a few ulps so that point itself stays in).
-        double bound = distance;
-        if (match >= 0) bound = std::min(bound, (q - target.points[static_cast<size_t>(match)]).norm() * (1.0 + 1e-9));
-        match = tree.Nearest(q, bound, nullptr);
+        match = tree.Nearest(q, distance, match, nullptr);  // warm-started by the previous match (same answer)
       }
       prepare(matches);
       last = BuildLinearSystem(

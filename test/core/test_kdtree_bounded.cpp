@@ -87,6 +87,32 @@ TEST(KdTreeBounded, TiesResolveToTheSmallerIndex) {
   }
 }
 
+TEST(KdTreeBounded, WarmStartedNearestHasTheSameAnswer) {
+  // Any near_index (a close point, a far one, the left-out NaN point, out of range, none) bounds the search
+  // without changing its answer, ties included (lattice with duplicates).
+  std::vector<Eigen::Vector3d> pts;
+  for (int rep = 0; rep < 2; ++rep)
+    for (int x = 0; x < 6; ++x)
+      for (int y = 0; y < 6; ++y)
+        for (int z = 0; z < 6; ++z) pts.push_back(Eigen::Vector3d(x, y, z));
+  pts[5] = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  const KdTree tree(pts, 3);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> c(0, 10);
+  std::uniform_int_distribution<int> any(-1, static_cast<int>(pts.size()) + 3);
+  for (int q = 0; q < 300; ++q) {
+    const Eigen::Vector3d query(0.5 * c(rng), 0.5 * c(rng), 0.5 * c(rng));
+    for (double b : {0.5, 1.0, 3.0, std::numeric_limits<double>::infinity()}) {
+      double d2_ref = 0.0, d2 = 0.0;
+      const int ref = tree.Nearest(query, b, &d2_ref);
+      for (int hint : {ref, 5, any(rng), any(rng)}) {
+        EXPECT_EQ(tree.Nearest(query, b, hint, &d2), ref);
+        EXPECT_EQ(d2, d2_ref);
+      }
+    }
+  }
+}
+
 TEST(KdTreeBounded, EmptyTreeAndInvalidBoundsFindNothing) {
   const KdTree empty(std::vector<Eigen::Vector3d>{});
   double d2 = 0.0;

@@ -44,6 +44,10 @@ class KdTree {
   /// Bounded nearest: as above among the points with |p - q| <= max_distance_m only (-1 and infinity when none).
   /// The bound prunes the search (this is the fast query for ICP correspondences).
   int Nearest(const Eigen::Vector3d& q, double max_distance_m, double* sq_dist_m2) const;
+  /// Bounded nearest, warm-started: `near_index` (an index into the constructor's points, e.g. the previous
+  /// match of a point that moved a little; -1 = none) bounds the search by its distance to q, which prunes most
+  /// of it without changing the answer.
+  int Nearest(const Eigen::Vector3d& q, double max_distance_m, int near_index, double* sq_dist_m2) const;
 
  private:
   struct Node {
@@ -68,6 +72,7 @@ class KdTree {
 
   std::vector<Eigen::Vector3d> tree_points_;  ///< points in tree (leaf) order
   std::vector<int> original_index_;           ///< tree order -> index in the constructor's vector
+  std::vector<int> tree_position_;            ///< index in the constructor's vector -> tree order (-1: not finite)
   std::vector<Node> nodes_;                   ///< nodes_[0] is the root
 };
 
