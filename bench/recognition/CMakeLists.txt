@@ -22,3 +22,8 @@ if(PCL_FOUND)
     DEPS voxfuse::recognition voxfuse::io voxfuse_bench_support benchmark::benchmark ${PCL_LIBRARIES})
   target_include_directories(bench_shot SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 endif()
+if(TARGET voxfuse_fusion)
+  # True-match counts and their spread over consistency groups on fused engines.
+  voxfuse_add_executable(diag_grouping_sim SOURCES diag_grouping_sim.cpp
+    DEPS voxfuse::recognition voxfuse::fusion voxfuse::sim)
+endif()

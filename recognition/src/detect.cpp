@@ -104,16 +104,12 @@ DetectConfig DetectConfigForResolution(double r, KeypointMethod method) {
     c.match.max_matches_per_scene = 6;
   }
   c.normals.radius_m = 2.0 * r;
-  // ISS keypoints sit where the scatter is least planar, often next to an occlusion boundary or the block, and
-  // there the SHOT frames of the fused scene and of the exact model agree better with a smaller support
-  // (measured, engine seeds 1-10, groups of 4: 12 r 8/10, 10 r 6/10, 8 r 9/10; bench/recognition/RESULTS.md).
-  c.shot.support_radius_m = (method == KeypointMethod::kIss ? 8.0 : 12.0) * r;
+  c.shot.support_radius_m = 12.0 * r;
   c.grouping.consensus_epsilon_m = 2.0 * r;
-  // ISS and SIFT leave fewer true matches than uniform or Harris keypoints: smaller groups for them (measured
-  // over engine seeds 1-10 with 5 -> 4: ISS 6/10 -> 8/10, SIFT 6/10 -> 7/10, but Harris 10/10 -> 7/10, uniform
-  // stays at 5; SIFT 4 -> 3: 7/10 -> 8/10, no wrong pose verified, while ISS gains nothing from 3;
-  // bench/recognition/RESULTS.md). Verification (surface and free-space fractions) rejects the extra groups.
-  c.grouping.min_group_size = method == KeypointMethod::kSift ? 3 : method == KeypointMethod::kIss ? 4 : 5;
+  // With consensus grouping one setting serves all four detectors (engine seeds 1-10, 10/10 each; the greedy
+  // grouping needed groups of 3-4 and an 8 r SHOT for ISS and SIFT and still missed 1-2 engines each;
+  // bench/recognition/RESULTS.md).
+  c.grouping.min_group_size = 5;
   c.ransac.inlier_threshold_m = 2.0 * r;
   c.ransac.max_iterations = 500;
   c.icp_refinement.max_correspondence_distance_m = 4.0 * r;
@@ -242,8 +238,14 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   const auto corr = MatchDescriptors(View(model_shot), View(scene_shot), WithThreads(config.match, threads));
   st.correspondences = corr.size();
   st.seconds_match = Seconds(clock);
-  const auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, config.grouping);
+  auto groups = GroupGeometricConsistency(model_kp, scene_kp, corr, WithThreads(config.grouping, threads));
   st.groups = groups.size();
+  if (config.max_groups > 0 && groups.size() > config.max_groups) {
+    std::stable_sort(groups.begin(), groups.end(), [](const CorrespondenceGroup& a, const CorrespondenceGroup& b) {
+      return a.members.size() > b.members.size();
+    });
+    groups.resize(config.max_groups);
+  }
 
   // One RANSAC hypothesis per group, each with its own seed so groups are independent of one another.
   struct Hypothesis {

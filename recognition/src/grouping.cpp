@@ -1,30 +1,37 @@
 #include <voxfuse/recognition/grouping.hpp>
 
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/core/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <set>
 
 namespace voxfuse::recognition {
 
-std::vector<CorrespondenceGroup> GroupGeometricConsistency(const std::vector<Eigen::Vector3d>& model_points,
-                                                           const std::vector<Eigen::Vector3d>& scene_points,
-                                                           const std::vector<Correspondence>& correspondences,
-                                                           const GroupingConfig& config) {
-  Require(config.consensus_epsilon_m > 0.0, "GroupGeometricConsistency: consensus_epsilon_m must be positive");
-  for (const auto& c : correspondences)
-    Require(c.model_index < model_points.size() && c.scene_index < scene_points.size(),
-            "GroupGeometricConsistency: correspondence index out of range");
-  const size_t n = correspondences.size();
-  std::vector<size_t> order(n);
-  std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return correspondences[a].squared_distance < correspondences[b].squared_distance;
-  });
+namespace {
 
-  const double eps = config.consensus_epsilon_m;
-  const double min_pair2 = config.min_pair_distance_m * config.min_pair_distance_m;
+// Pairwise rigid consistency of two correspondences (distinct keypoints on both sides).
+struct PairCheck {
+  const std::vector<Eigen::Vector3d>& model;
+  const std::vector<Eigen::Vector3d>& scene;
+  const std::vector<Correspondence>& corr;
+  double eps, min_pair2;
+
+  bool operator()(size_t a, size_t b) const {
+    const auto& ca = corr[a];
+    const auto& cb = corr[b];
+    if (ca.model_index == cb.model_index || ca.scene_index == cb.scene_index) return false;
+    const double dm2 = (model[ca.model_index] - model[cb.model_index]).squaredNorm();
+    if (dm2 < min_pair2) return true;
+    return std::abs(std::sqrt(dm2) - (scene[ca.scene_index] - scene[cb.scene_index]).norm()) < eps;
+  }
+};
+
+std::vector<CorrespondenceGroup> GreedyGroups(const PairCheck& consistent, const std::vector<size_t>& order,
+                                              size_t min_size) {
+  const size_t n = order.size();
   std::vector<char> used(n, 0);
   std::vector<CorrespondenceGroup> groups;
   std::vector<size_t> members;
@@ -35,33 +42,81 @@ std::vector<CorrespondenceGroup> GroupGeometricConsistency(const std::vector<Eig
     for (size_t oj = 0; oj < n; ++oj) {
       const size_t cand = order[oj];
       if (cand == seed || used[cand]) continue;
-      const Eigen::Vector3d& mc = model_points[correspondences[cand].model_index];
-      const Eigen::Vector3d& sc = scene_points[correspondences[cand].scene_index];
-      bool consistent = true;
-      for (size_t k : members) {
-        const auto& ck = correspondences[k];
-        if (ck.model_index == correspondences[cand].model_index ||
-            ck.scene_index == correspondences[cand].scene_index) {
-          consistent = false;
-          break;
-        }
-        const double dm2 = (model_points[ck.model_index] - mc).squaredNorm();
-        if (dm2 < min_pair2) continue;
-        const double dm = std::sqrt(dm2);
-        const double ds = (scene_points[ck.scene_index] - sc).norm();
-        if (std::abs(dm - ds) >= eps) {
-          consistent = false;
-          break;
-        }
-      }
-      if (consistent) members.push_back(cand);
+      if (std::all_of(members.begin(), members.end(), [&](size_t k) { return consistent(k, cand); }))
+        members.push_back(cand);
     }
-    if (members.size() >= config.min_group_size) {
+    if (members.size() >= min_size) {
       for (size_t k : members) used[k] = 1;
       groups.push_back({members});
     }
   }
   return groups;
+}
+
+std::vector<CorrespondenceGroup> ConsensusGroups(const PairCheck& consistent, const std::vector<size_t>& order,
+                                                 size_t min_size, int num_threads) {
+  const long long n = static_cast<long long>(order.size());
+  std::vector<std::vector<size_t>> grown(order.size());
+#pragma omp parallel for num_threads(ThreadCount(num_threads)) schedule(dynamic, 8)
+  for (long long oi = 0; oi < n; ++oi) {
+    const size_t seed = order[oi];
+    std::vector<size_t> cand;  // consistent with the seed, by descriptor distance
+    for (size_t c : order)
+      if (c != seed && consistent(seed, c)) cand.push_back(c);
+    if (cand.size() + 1 < min_size) continue;
+    // How many other candidates each one agrees with: true matches agree with each other, wrong ones only by
+    // chance, so taking the best-connected first keeps a wrong early match from blocking the true ones.
+    std::vector<int> degree(cand.size(), 0);
+    for (size_t a = 0; a < cand.size(); ++a)
+      for (size_t b = a + 1; b < cand.size(); ++b)
+        if (consistent(cand[a], cand[b])) ++degree[a], ++degree[b];
+    std::vector<size_t> by_degree(cand.size());
+    std::iota(by_degree.begin(), by_degree.end(), size_t{0});
+    std::stable_sort(by_degree.begin(), by_degree.end(), [&](size_t a, size_t b) { return degree[a] > degree[b]; });
+    std::vector<size_t> members{seed};
+    for (size_t k : by_degree) {
+      if (static_cast<size_t>(degree[k]) + 2 < min_size) break;  // too few partners to be in a group of min_size
+      if (std::all_of(members.begin(), members.end(), [&](size_t m) { return m == seed || consistent(m, cand[k]); }))
+        members.push_back(cand[k]);
+    }
+    if (members.size() >= min_size) grown[oi] = std::move(members);
+  }
+  // Keep each distinct member set once (first seed), largest groups first.
+  std::set<std::vector<size_t>> seen;
+  std::vector<CorrespondenceGroup> groups;
+  for (auto& g : grown) {
+    if (g.empty()) continue;
+    std::vector<size_t> key = g;
+    std::sort(key.begin(), key.end());
+    if (seen.insert(std::move(key)).second) groups.push_back({std::move(g)});
+  }
+  std::stable_sort(groups.begin(), groups.end(), [](const CorrespondenceGroup& a, const CorrespondenceGroup& b) {
+    return a.members.size() > b.members.size();
+  });
+  return groups;
+}
+
+}  // namespace
+
+std::vector<CorrespondenceGroup> GroupGeometricConsistency(const std::vector<Eigen::Vector3d>& model_points,
+                                                           const std::vector<Eigen::Vector3d>& scene_points,
+                                                           const std::vector<Correspondence>& correspondences,
+                                                           const GroupingConfig& config) {
+  Require(config.consensus_epsilon_m > 0.0, "GroupGeometricConsistency: consensus_epsilon_m must be positive");
+  for (const auto& c : correspondences)
+    Require(c.model_index < model_points.size() && c.scene_index < scene_points.size(),
+            "GroupGeometricConsistency: correspondence index out of range");
+  std::vector<size_t> order(correspondences.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return correspondences[a].squared_distance < correspondences[b].squared_distance;
+  });
+  const PairCheck consistent{model_points, scene_points, correspondences, config.consensus_epsilon_m,
+                             config.min_pair_distance_m * config.min_pair_distance_m};
+  const size_t min_size = std::max<size_t>(1, config.min_group_size);
+  return config.strategy == GroupingStrategy::kConsensus
+             ? ConsensusGroups(consistent, order, min_size, config.num_threads)
+             : GreedyGroups(consistent, order, min_size);
 }
 
 }  // namespace voxfuse::recognition

@@ -192,6 +192,7 @@ TEST_P(RansacGrouping, FindsBothInstancesAmongOutliers) {
   vr::GroupingConfig gc;
   gc.consensus_epsilon_m = 0.006;  // 6 x the noise sigma: true pairs differ by < 2*sqrt(2)*sigma*~2
   gc.min_group_size = 8;
+  gc.num_threads = GetParam();
   const auto groups = vr::GroupGeometricConsistency(model, scene, corr, gc);
   ASSERT_GE(groups.size(), 2u);
 
@@ -224,6 +225,48 @@ TEST_P(RansacGrouping, FindsBothInstancesAmongOutliers) {
   const auto serial = vr::EstimatePoseRansac(model, scene, corr, rc);
   EXPECT_EQ(serial.inliers, all.inliers);
   EXPECT_TRUE(serial.T_scene_model.isApprox(all.T_scene_model, 0.0));
+}
+
+// Six exact matches of one instance plus a wrong match with a smaller descriptor distance whose scene point is
+// the true one mirrored through the plane of three of them: it agrees with those three (a mirror keeps
+// distances to points on it) and with none of the other three. Greedy grouping seeds with the wrong match,
+// takes the three it agrees with and strands the rest; consensus grouping keeps all six true matches together.
+TEST(GroupGeometricConsistency, ConsensusKeepsTrueMatchesAWrongSeedSplitsInGreedy) {
+  const Pose T = MakePose(0.3, -0.2, 0.8, {0.5, 0.1, 1.0});
+  const std::vector<Eigen::Vector3d> model = {{0, 0, 0},     {0.1, 0, 0},     {0, 0.1, 0},    {0.02, 0.03, 0.08},
+                                              {0.09, 0.07, -0.06}, {-0.05, 0.08, 0.05}, {0.04, 0.02, 0.05}};
+  std::vector<Eigen::Vector3d> scene;
+  for (size_t i = 0; i < 6; ++i) scene.push_back(T * model[i]);
+  // Mirror of the wrong match's true position through the scene plane of matches 0-2.
+  const Eigen::Vector3d n = (scene[1] - scene[0]).cross(scene[2] - scene[0]).normalized();
+  const Eigen::Vector3d p = T * model[6];
+  scene.push_back(p - 2.0 * n.dot(p - scene[0]) * n);
+  std::vector<vr::Correspondence> corr;
+  for (size_t i = 0; i < 6; ++i) corr.push_back({i, i, 0.1f + 0.01f * static_cast<float>(i)});
+  corr.push_back({6, 6, 0.05f});  // the wrong match comes first in descriptor order
+  vr::GroupingConfig gc;
+  gc.consensus_epsilon_m = 0.002;
+  gc.min_group_size = 4;
+  gc.strategy = vr::GroupingStrategy::kGreedy;
+  const auto greedy = vr::GroupGeometricConsistency(model, scene, corr, gc);
+  ASSERT_EQ(greedy.size(), 1u);  // {wrong, 0, 1, 2}; {3, 4, 5} is too small
+  EXPECT_EQ(greedy[0].members.front(), 6u);
+  EXPECT_EQ(greedy[0].members.size(), 4u);
+  gc.strategy = vr::GroupingStrategy::kConsensus;
+  for (int threads : {1, 2}) {
+    gc.num_threads = threads;
+    const auto consensus = vr::GroupGeometricConsistency(model, scene, corr, gc);
+    ASSERT_FALSE(consensus.empty());
+    std::vector<size_t> best = consensus.front().members;  // largest group first
+    std::sort(best.begin(), best.end());
+    EXPECT_EQ(best, (std::vector<size_t>{0, 1, 2, 3, 4, 5})) << threads << " threads";
+    // The mixed group seeded by the wrong match is still there, once.
+    EXPECT_EQ(std::count_if(consensus.begin(), consensus.end(), [](const vr::CorrespondenceGroup& g) {
+                return std::find(g.members.begin(), g.members.end(), size_t{6}) != g.members.end();
+              }),
+              1)
+        << threads << " threads";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, RansacGrouping, ::testing::Values(1, 3));

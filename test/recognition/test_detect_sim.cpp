@@ -13,7 +13,8 @@ namespace {
 constexpr double kVoxel = 0.005;
 
 // The bar: translation <= 1 cm and rotation <= 2 deg. The unit test runs one or two seeds per detector
-// (runtime); the full 4 x 10 table comes from bench/recognition/eval_detect_sim (bench/recognition/RESULTS.md).
+// (runtime), among them the engines greedy grouping missed (uniform 10, ISS 9, SIFT 4 and 9); the full 4 x 10
+// table comes from bench/recognition/eval_detect_sim (bench/recognition/RESULTS.md).
 void ExpectFindsTriplet(vr::KeypointMethod method, std::initializer_list<std::uint32_t> seeds) {
   const PointCloud model = test::TripletModel(kVoxel);
   for (std::uint32_t seed : seeds) {
@@ -36,11 +37,11 @@ void ExpectFindsTriplet(vr::KeypointMethod method, std::initializer_list<std::ui
 }
 
 TEST(DetectEngineUniform, FindsTripletWithinOneCentimetreAndTwoDegrees) {
-  ExpectFindsTriplet(vr::KeypointMethod::kUniform, {1u, 2u});
+  ExpectFindsTriplet(vr::KeypointMethod::kUniform, {1u, 10u});
 }
 
 TEST(DetectEngineIss, FindsTripletWithinOneCentimetreAndTwoDegrees) {
-  ExpectFindsTriplet(vr::KeypointMethod::kIss, {3u});
+  ExpectFindsTriplet(vr::KeypointMethod::kIss, {9u});
 }
 
 TEST(DetectEngineHarris, FindsTripletWithinOneCentimetreAndTwoDegrees) {
@@ -48,7 +49,7 @@ TEST(DetectEngineHarris, FindsTripletWithinOneCentimetreAndTwoDegrees) {
 }
 
 TEST(DetectEngineSift, FindsTripletWithinOneCentimetreAndTwoDegrees) {
-  ExpectFindsTriplet(vr::KeypointMethod::kSift, {1u});
+  ExpectFindsTriplet(vr::KeypointMethod::kSift, {4u, 9u});
 }
 
 }  // namespace

@@ -64,6 +64,10 @@ struct DetectConfig {
   ShotConfig shot;            ///< SHOT support radius on both sides [m]
   MatchConfig match;          ///< squared descriptor distance threshold
   GroupingConfig grouping;    ///< consensus epsilon [m] and minimum group size
+  /// Estimate a pose for at most this many groups, largest first (ties: grouping order); 0 = all. Bounds the
+  /// time on scenes with many matches (ISS on the fused engine: ~11k groups) without losing the true group,
+  /// which is among the largest.
+  size_t max_groups = 2000;
   RansacConfig ransac;        ///< per-group RANSAC (inlier threshold [m], iterations, seed)
   /// Refine at most this many hypotheses (largest RANSAC inlier sets first); 0 = all.
   size_t max_hypotheses = 16;

@@ -11,6 +11,18 @@
 
 namespace voxfuse::recognition {
 
+/// How groups are formed from the consistent pairs.
+enum class GroupingStrategy {
+  /// PCL's GeometricConsistencyGrouping: each free correspondence (by increasing descriptor distance) seeds a
+  /// group that takes, in the same order, every free correspondence consistent with all members; the members of
+  /// a kept group are used up. Fast, but a true match taken by an earlier wrong group is lost to its own.
+  kGreedy,
+  /// Every correspondence seeds a group from the correspondences consistent with it (used or not), taken by how
+  /// many of the others they are consistent with, most first; identical groups are kept once. A set of mutually
+  /// consistent true matches then forms one group from any of its seeds, however the wrong ones interleave.
+  kConsensus,
+};
+
 struct GroupingConfig {
   /// A correspondence joins a group when, for every member, the model and scene pairwise distances differ
   /// by less than this [m]. About twice the keypoint/scene resolution.
@@ -19,6 +31,8 @@ struct GroupingConfig {
   /// Pairs closer than this in the model [m] give no distance constraint worth having; the member is still
   /// checked against the others. 0 = check every pair (PCL's behaviour).
   double min_pair_distance_m = 0.0;
+  GroupingStrategy strategy = GroupingStrategy::kConsensus;
+  int num_threads = 0;  ///< kConsensus: 0 = OpenMP default (groups are the same for any thread count)
 };
 
 /// Indices into the correspondence list passed to GroupGeometricConsistency, seed first.
@@ -26,10 +40,10 @@ struct CorrespondenceGroup {
   std::vector<size_t> members;
 };
 
-/// Greedy grouping: correspondences are visited by increasing descriptor distance; each one not yet in a
-/// group seeds a new group, which then takes every other free correspondence (same order) consistent with
-/// all its members and not reusing a model or scene keypoint already in it. A group of at least
-/// min_group_size is kept and its members become used. Serial and deterministic; O(n^2 * group size).
+/// Groups of correspondences consistent with one another and not reusing a model or scene keypoint, at least
+/// min_group_size each, by config.strategy. kGreedy: serial, O(n^2 * group size). kConsensus: parallel over
+/// seeds, O(n * k^2) for k correspondences consistent with a seed; groups ordered by seed, largest first.
+/// Deterministic for any thread count.
 /// @throw voxfuse::Error when a correspondence indexes beyond the point lists or epsilon is not positive.
 std::vector<CorrespondenceGroup> GroupGeometricConsistency(const std::vector<Eigen::Vector3d>& model_points,
                                                            const std::vector<Eigen::Vector3d>& scene_points,
