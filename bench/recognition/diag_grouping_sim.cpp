@@ -24,8 +24,8 @@ int main(int argc, char** argv) {
   const auto method = vr::ParseKeypointMethod(argc > 3 ? argv[3] : "sift");
   const PointCloud model = test::TripletModel(voxel);
   auto config = test::EngineDetectConfig(method, voxel);
-  if (const char* g = std::getenv("EVAL_GROUPING"); g && std::string(g) == "consensus")
-    config.grouping.strategy = vr::GroupingStrategy::kConsensus;
+  if (const char* g = std::getenv("EVAL_GROUPING"); g && std::string(g) == "greedy")
+    config.grouping.strategy = vr::GroupingStrategy::kGreedy;
   for (int seed : seeds) {
     const auto engine = test::FuseEngine(static_cast<std::uint32_t>(seed), voxel);
     SurfacePointsConfig sp;

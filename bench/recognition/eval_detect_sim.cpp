@@ -57,8 +57,8 @@ int main(int argc, char** argv) {
     config.grouping.consensus_epsilon_m = voxel * EnvOr("EVAL_EPS_VOX", config.grouping.consensus_epsilon_m / voxel);
     config.shot.support_radius_m = voxel * EnvOr("EVAL_SHOT_VOX", config.shot.support_radius_m / voxel);
     config.match.max_squared_distance = static_cast<float>(EnvOr("EVAL_MATCH_D2", config.match.max_squared_distance));
-    if (const char* g = std::getenv("EVAL_GROUPING"); g && std::string(g) == "consensus")
-      config.grouping.strategy = vr::GroupingStrategy::kConsensus;
+    if (const char* g = std::getenv("EVAL_GROUPING"); g && std::string(g) == "greedy")
+      config.grouping.strategy = vr::GroupingStrategy::kGreedy;
     config.max_groups = static_cast<size_t>(EnvOr("EVAL_MAX_GROUPS", static_cast<double>(config.max_groups)));
     config.max_hypotheses = static_cast<size_t>(EnvOr("EVAL_HYPS", static_cast<double>(config.max_hypotheses)));
     for (auto* k : {&config.scene_keypoints, &config.model_keypoints}) {
