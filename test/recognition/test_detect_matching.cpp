@@ -267,6 +267,12 @@ TEST(GroupGeometricConsistency, ConsensusKeepsTrueMatchesAWrongSeedSplitsInGreed
               1)
         << threads << " threads";
   }
+  // Only the best max_consensus_matches take part: the true match with the largest distance (5) drops out.
+  gc.max_consensus_matches = 6;
+  const auto capped = vr::GroupGeometricConsistency(model, scene, corr, gc);
+  ASSERT_FALSE(capped.empty());
+  for (const auto& g : capped) EXPECT_EQ(std::count(g.members.begin(), g.members.end(), size_t{5}), 0);
+  EXPECT_EQ(capped.front().members.size(), 5u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, RansacGrouping, ::testing::Values(1, 3));

@@ -32,6 +32,9 @@ struct GroupingConfig {
   /// checked against the others. 0 = check every pair (PCL's behaviour).
   double min_pair_distance_m = 0.0;
   GroupingStrategy strategy = GroupingStrategy::kConsensus;
+  /// kConsensus keeps the pairwise consistency of its matches as an n x n bit matrix: at most this many matches
+  /// (smallest descriptor distances) take part, 20000 = 50 MB; 0 = all.
+  size_t max_consensus_matches = 20000;
   int num_threads = 0;  ///< kConsensus: 0 = OpenMP default (groups are the same for any thread count)
 };
 
@@ -41,8 +44,9 @@ struct CorrespondenceGroup {
 };
 
 /// Groups of correspondences consistent with one another and not reusing a model or scene keypoint, at least
-/// min_group_size each, by config.strategy. kGreedy: serial, O(n^2 * group size). kConsensus: parallel over
-/// seeds, O(n * k^2) for k correspondences consistent with a seed; groups ordered by seed, largest first.
+/// min_group_size each, by config.strategy. kGreedy: serial, O(n^2 * group size). kConsensus: n^2 pair checks
+/// into a bit matrix, then per seed O(k * n / 64) for its k consistent matches, parallel over seeds; groups
+/// largest first (ties: by the seed's descriptor distance).
 /// Deterministic for any thread count.
 /// @throw voxfuse::Error when a correspondence indexes beyond the point lists or epsilon is not positive.
 std::vector<CorrespondenceGroup> GroupGeometricConsistency(const std::vector<Eigen::Vector3d>& model_points,
