@@ -1,6 +1,6 @@
 // Grouping diagnostics on the fused simulator engine: how many descriptor matches are true (the truly placed
-// model keypoint lies within 2 voxels of the scene keypoint), how they spread over the greedy consistency
-// groups, and whether a group seeded by each true match would hold them.
+// model keypoint lies within 2 voxels of the scene keypoint), how they spread over the consistency groups
+// (EVAL_GROUPING=greedy for PCL's greedy grouping), how many of their pairs agree, and their descriptor ranks.
 //   diag_grouping_sim [seeds=4,9] [voxel_m=0.005] [detector=sift]
 #include "../../test/recognition/engine_fixture.hpp"
 
@@ -18,8 +18,8 @@ using namespace voxfuse;
 
 int main(int argc, char** argv) {
   std::vector<int> seeds;
-  std::stringstream ss(argc > 1 ? argv[1] : "4,9");
-  for (std::string v; std::getline(ss, v, ',');) seeds.push_back(std::atoi(v.c_str()));
+  std::stringstream seed_list(argc > 1 ? argv[1] : "4,9");
+  for (std::string v; std::getline(seed_list, v, ',');) seeds.push_back(std::atoi(v.c_str()));
   const double voxel = argc > 2 ? std::atof(argv[2]) : 0.005;
   const auto method = vr::ParseKeypointMethod(argc > 3 ? argv[3] : "sift");
   const PointCloud model = test::TripletModel(voxel);
@@ -34,10 +34,10 @@ int main(int argc, char** argv) {
     const KdTree scene_tree(scene.points), model_tree(model.points);
     const auto skp = vr::Gather(scene.points, vr::DetectKeypoints(scene, config.scene_keypoints));
     const auto mkp = vr::Gather(model.points, vr::DetectKeypoints(model, config.model_keypoints));
-    const auto ss_ = vr::ComputeShot(scene, scene_tree, skp, config.shot);
-    const auto ms_ = vr::ComputeShot(model, model_tree, mkp, config.shot);
-    const vr::DescriptorView mv{ms_.descriptors.front().data(), ms_.descriptors.size(), vr::kShotSize};
-    const vr::DescriptorView sv{ss_.descriptors.front().data(), ss_.descriptors.size(), vr::kShotSize};
+    const auto scene_shot = vr::ComputeShot(scene, scene_tree, skp, config.shot);
+    const auto model_shot = vr::ComputeShot(model, model_tree, mkp, config.shot);
+    const vr::DescriptorView mv{model_shot.descriptors.front().data(), model_shot.descriptors.size(), vr::kShotSize};
+    const vr::DescriptorView sv{scene_shot.descriptors.front().data(), scene_shot.descriptors.size(), vr::kShotSize};
     const auto corr = vr::MatchDescriptors(mv, sv, config.match);
     const Pose T = engine.T_world_part;
     auto is_true = [&](const vr::Correspondence& c) {
