@@ -13,7 +13,7 @@ TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config) {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> triangles;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(volume.tsdf(), points, triangles, quads, /*isovalue=*/0.0, /*adaptivity=*/0.0);
+  openvdb::tools::volumeToMesh(*volume.SdfFloatGrid(), points, triangles, quads, /*isovalue=*/0.0, /*adaptivity=*/0.0);
 
   // A vertex is trusted when all 8 voxels around it are observed; the polygoniser also meets the
   // background (unobserved space) and would otherwise close surfaces there.

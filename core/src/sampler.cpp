@@ -6,8 +6,8 @@ namespace voxfuse {
 
 SdfSampler::SdfSampler(const Volume& volume)
     : volume_(volume),
-      tsdf_(volume.tsdf().getConstAccessor()),
-      weight_(volume.weight().getConstAccessor()),
+      acc_(volume.grid().getConstAccessor()),
+      codec_(volume.codec()),
       inv_voxel_(1.0 / volume.voxel_size_m()) {}
 
 std::optional<SdfSample> SdfSampler::Sample(const Eigen::Vector3d& p_world, float min_weight) const {
@@ -22,11 +22,11 @@ std::optional<SdfSample> SdfSampler::Sample(const Eigen::Vector3d& p_world, floa
   float min_w = std::numeric_limits<float>::max();
   for (int c = 0; c < 8; ++c) {
     const openvdb::Coord corner = origin.offsetBy(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-    float value;
-    if (!tsdf_.probeValue(corner, value)) return std::nullopt;  // unobserved corner
-    const float w = weight_.getValue(corner);
+    std::int32_t packed;
+    if (!acc_.probeValue(corner, packed)) return std::nullopt;  // unobserved corner
+    const float w = VoxelCodec::Weight(packed);
     if (w <= 0.0f || w < min_weight) return std::nullopt;
-    v[c] = value;
+    v[c] = codec_.Sdf(packed);
     min_w = std::min(min_w, w);
   }
   const double fx = f.x(), fy = f.y(), fz = f.z();

@@ -2,6 +2,7 @@
 #include <voxfuse/core/volume.hpp>
 
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <cmath>
 #include <limits>
@@ -24,40 +25,52 @@ void ValidateConfig(const VolumeConfig& config) {
               " m), got " + std::to_string(config.truncation_m));
 }
 
-Volume::Grid::Ptr MakeGrid(const char* name, float background, double voxel_size_m) {
-  auto grid = Volume::Grid::create(background);
-  grid->setName(name);
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel_size_m));
-  return grid;
-}
-
 }  // namespace
 
-Volume::Volume(const VolumeConfig& config) : config_(config) {
+Volume::Volume(const VolumeConfig& config) : config_(config), codec_(config.truncation_m) {
   InitializeOpenVdbOnce();
   ValidateConfig(config_);
-  tsdf_ = MakeGrid("tsdf", static_cast<float>(config_.truncation_m), config_.voxel_size_m);
-  tsdf_->setGridClass(openvdb::GRID_LEVEL_SET);
-  weight_ = MakeGrid("weight", 0.0f, config_.voxel_size_m);
+  grid_ = Grid::create(codec_.Pack(static_cast<float>(config_.truncation_m), 0.0f));
+  grid_->setName("tsdf_weight");
+  grid_->setTransform(openvdb::math::Transform::createLinearTransform(config_.voxel_size_m));
 }
 
-Volume::Volume(const VolumeConfig& config, Grid::Ptr tsdf, Grid::Ptr weight)
-    : config_(config), tsdf_(std::move(tsdf)), weight_(std::move(weight)) {
+Volume::Volume(const VolumeConfig& config, Grid::Ptr grid)
+    : config_(config), codec_(config.truncation_m), grid_(std::move(grid)) {
   InitializeOpenVdbOnce();
   ValidateConfig(config_);
-  Require(tsdf_ && weight_, "Volume: tsdf and weight grids are required");
-  const double tsdf_voxel = tsdf_->voxelSize()[0];
-  Require(std::abs(tsdf_voxel - config_.voxel_size_m) <= 1e-9 * config_.voxel_size_m,
-          "Volume: tsdf grid voxel size " + std::to_string(tsdf_voxel) + " disagrees with voxel_size_m " +
+  Require(grid_ != nullptr, "Volume: a grid is required");
+  grid_->setName("tsdf_weight");
+  const double voxel = grid_->voxelSize()[0];
+  Require(std::abs(voxel - config_.voxel_size_m) <= 1e-9 * config_.voxel_size_m,
+          "Volume: grid voxel size " + std::to_string(voxel) + " disagrees with voxel_size_m " +
               std::to_string(config_.voxel_size_m));
-  Require(tsdf_->transform() == weight_->transform(), "Volume: tsdf and weight grids have different transforms");
+  Require(grid_->background() == codec_.Pack(static_cast<float>(config_.truncation_m), 0.0f),
+          "Volume: grid background is not (+truncation, weight 0)");
 }
 
 void Volume::EnableColor() {
   if (color_) return;
   color_ = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.0f));
   color_->setName("color");
-  color_->setTransform(tsdf_->transform().copy());
+  color_->setTransform(grid_->transform().copy());
+}
+
+void Volume::SetColor(openvdb::Vec3fGrid::Ptr color) {
+  Require(color != nullptr, "Volume::SetColor: null grid");
+  Require(color->transform() == grid_->transform(), "Volume::SetColor: colour grid has a different transform");
+  color_ = std::move(color);
+  color_->setName("color");
+}
+
+std::optional<VoxelValue> Volume::GetVoxel(const openvdb::Coord& ijk) const {
+  std::int32_t v;
+  if (!grid_->tree().probeValue(ijk, v)) return std::nullopt;
+  return VoxelValue{codec_.Sdf(v), VoxelCodec::Weight(v)};
+}
+
+void Volume::SetVoxel(const openvdb::Coord& ijk, float sdf_m, float weight) {
+  grid_->tree().setValueOn(ijk, codec_.Pack(sdf_m, weight));
 }
 
 bool Volume::InIndexRange(const Eigen::Vector3d& p_world) const {
@@ -79,15 +92,15 @@ openvdb::Coord Volume::WorldToCoord(const Eigen::Vector3d& p_world) const {
 }
 
 size_t Volume::MemoryBytes() const {
-  size_t bytes = tsdf_->memUsage() + weight_->memUsage();
+  size_t bytes = grid_->memUsage();
   if (color_) bytes += color_->memUsage();
   return bytes;
 }
 
 Eigen::AlignedBox3d Volume::BoundingBoxWorld() const {
   Eigen::AlignedBox3d box;  // empty
-  if (tsdf_->activeVoxelCount() == 0) return box;
-  const openvdb::CoordBBox bbox = tsdf_->evalActiveVoxelBoundingBox();
+  if (grid_->activeVoxelCount() == 0) return box;
+  const openvdb::CoordBBox bbox = grid_->evalActiveVoxelBoundingBox();
   const double half = 0.5 * config_.voxel_size_m;
   box.extend(IndexToWorld(Eigen::Vector3d(bbox.min().x(), bbox.min().y(), bbox.min().z())) - Eigen::Vector3d::Constant(half));
   box.extend(IndexToWorld(Eigen::Vector3d(bbox.max().x(), bbox.max().y(), bbox.max().z())) + Eigen::Vector3d::Constant(half));
@@ -96,29 +109,39 @@ Eigen::AlignedBox3d Volume::BoundingBoxWorld() const {
 
 void Volume::PruneBelowWeight(float min_weight) {
   Require(std::isfinite(min_weight), "Volume::PruneBelowWeight: min_weight must be finite");
-  for (auto leaf = tsdf_->tree().beginLeaf(); leaf; ++leaf) {
-    const auto* weight_leaf = weight_->tree().probeConstLeaf(leaf->origin());
+  const std::int32_t background = grid_->background();
+  for (auto leaf = grid_->tree().beginLeaf(); leaf; ++leaf) {
+    openvdb::Vec3fGrid::TreeType::LeafNodeType* color_leaf =
+        color_ ? color_->tree().probeLeaf(leaf->origin()) : nullptr;
     for (auto voxel = leaf->beginValueOn(); voxel; ++voxel) {
-      const float w = weight_leaf ? weight_leaf->getValue(voxel.pos()) : 0.0f;
-      if (w < min_weight) leaf->setValueOff(voxel.pos(), static_cast<float>(config_.truncation_m));
+      if (VoxelCodec::Weight(*voxel) >= min_weight) continue;
+      const openvdb::Index pos = voxel.pos();
+      leaf->setValueOff(pos, background);
+      if (color_leaf) color_leaf->setValueOff(pos, openvdb::Vec3f(0.0f));
     }
   }
-  // Mirror the TSDF's topology on the weight (and colour) grids, then drop empty leaves everywhere.
-  for (auto leaf = weight_->tree().beginLeaf(); leaf; ++leaf) {
-    const auto* tsdf_leaf = tsdf_->tree().probeConstLeaf(leaf->origin());
-    for (auto voxel = leaf->beginValueOn(); voxel; ++voxel)
-      if (!tsdf_leaf || !tsdf_leaf->isValueOn(voxel.pos())) leaf->setValueOff(voxel.pos(), 0.0f);
-  }
-  if (color_) {
-    for (auto leaf = color_->tree().beginLeaf(); leaf; ++leaf) {
-      const auto* tsdf_leaf = tsdf_->tree().probeConstLeaf(leaf->origin());
-      for (auto voxel = leaf->beginValueOn(); voxel; ++voxel)
-        if (!tsdf_leaf || !tsdf_leaf->isValueOn(voxel.pos())) leaf->setValueOff(voxel.pos(), openvdb::Vec3f(0.0f));
-    }
-    openvdb::tools::pruneInactive(color_->tree());
-  }
-  openvdb::tools::pruneInactive(tsdf_->tree());
-  openvdb::tools::pruneInactive(weight_->tree());
+  if (color_) openvdb::tools::pruneInactive(color_->tree());
+  openvdb::tools::pruneInactive(grid_->tree());
+}
+
+openvdb::FloatGrid::Ptr Volume::SdfFloatGrid() const {
+  const float trunc = static_cast<float>(config_.truncation_m);
+  auto sdf = openvdb::FloatGrid::create(trunc);
+  sdf->setName("sdf");
+  sdf->setTransform(grid_->transform().copy());
+  sdf->setGridClass(openvdb::GRID_LEVEL_SET);
+  sdf->setTree(std::make_shared<openvdb::FloatTree>(grid_->tree(), trunc, openvdb::TopologyCopy()));
+  openvdb::tree::LeafManager<openvdb::FloatTree> leaves(sdf->tree());
+  const VoxelCodec codec = codec_;
+  const Grid::TreeType& packed = grid_->tree();
+  leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+    const Leaf* src = packed.probeConstLeaf(leaf.origin());
+    if (!src) return;
+    const std::int32_t* in = src->buffer().data();
+    float* out = leaf.buffer().data();
+    for (openvdb::Index i = 0; i < Leaf::SIZE; ++i) out[i] = codec.Sdf(in[i]);
+  });
+  return sdf;
 }
 
 }  // namespace voxfuse

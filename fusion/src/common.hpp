@@ -36,8 +36,9 @@ inline void ValidateCommon(const std::string& fn, const Volume& volume, const Po
   Require(std::isfinite(min_m) && std::isfinite(max_m) && min_m >= 0.0 && min_m < max_m,
           fn + ": need 0 <= min_" + range + "_m < max_" + range + "_m, got " + std::to_string(min_m) + " and " +
               std::to_string(max_m));
-  Require(std::isfinite(max_weight) && max_weight > 0.0f,
-          fn + ": max_weight must be positive, got " + std::to_string(max_weight));
+  Require(std::isfinite(max_weight) && max_weight > 0.0f && max_weight <= VoxelCodec::kMaxWeight,
+          fn + ": max_weight must be in (0, " + std::to_string(VoxelCodec::kMaxWeight) + "], got " +
+              std::to_string(max_weight));
   Require(num_threads >= 0, fn + ": num_threads must be >= 0 (0 = default), got " + std::to_string(num_threads));
   const Eigen::Matrix3d R = T_world_sensor.linear();
   Require(T_world_sensor.matrix().allFinite(), fn + ": pose has non-finite entries");
@@ -54,22 +55,18 @@ inline float SampleWeight(Weighting weighting, float sdf, float trunc) {
   return 1.0f + sdf / trunc;  // linear drop-off: 1 at the surface, 0 at -truncation
 }
 
-/// Raw buffers and masks of one leaf of each grid, fetched once per leaf.
+/// Raw buffer and mask of one packed leaf (and its colour leaf), fetched once per leaf.
 struct LeafView {
-  float* tsdf = nullptr;
-  float* weight = nullptr;
-  FloatLeaf::NodeMaskType* tsdf_mask = nullptr;
-  FloatLeaf::NodeMaskType* weight_mask = nullptr;
+  std::int32_t* value = nullptr;
+  PackedLeaf::NodeMaskType* mask = nullptr;
   openvdb::Vec3f* color = nullptr;
   ColorLeaf::NodeMaskType* color_mask = nullptr;
 };
 
 inline LeafView MakeView(const LeafRefs& refs) {
   LeafView view;
-  view.tsdf = refs.tsdf->buffer().data();
-  view.weight = refs.weight->buffer().data();
-  view.tsdf_mask = &refs.tsdf->getValueMask();
-  view.weight_mask = &refs.weight->getValueMask();
+  view.value = refs.leaf->buffer().data();
+  view.mask = &refs.leaf->getValueMask();
   if (refs.color) {
     view.color = refs.color->buffer().data();
     view.color_mask = &refs.color->getValueMask();
@@ -79,25 +76,24 @@ inline LeafView MakeView(const LeafRefs& refs) {
 
 /// Weighted running average of one voxel: D <- (D W + d w) / (W + w), W <- min(W + w, max_weight).
 /// Inactive voxels count as unobserved (W = 0) whatever value they hold. `rgb` may be null.
-inline void UpdateVoxel(const LeafView& leaf, openvdb::Index offset, float sdf, float w, float max_weight,
-                        const float* rgb) {
-  const bool observed = leaf.tsdf_mask->isOn(offset);
-  const float w_old = observed ? leaf.weight[offset] : 0.0f;
+inline void UpdateVoxel(const LeafView& leaf, const VoxelCodec& codec, openvdb::Index offset, float sdf, float w,
+                        float max_weight, const float* rgb) {
+  const bool observed = leaf.mask->isOn(offset);
+  const std::int32_t packed = leaf.value[offset];
+  const float w_old = observed ? VoxelCodec::Weight(packed) : 0.0f;
+  const float d_old = observed ? codec.Sdf(packed) : 0.0f;
   const float w_sum = w_old + w;
-  const float d_old = observed ? leaf.tsdf[offset] : 0.0f;
-  leaf.tsdf[offset] = (d_old * w_old + sdf * w) / w_sum;
-  leaf.weight[offset] = std::min(w_sum, max_weight);
-  leaf.tsdf_mask->setOn(offset);  // the weight and colour masks are synchronised once per leaf: SyncMasks()
+  leaf.value[offset] = codec.Pack((d_old * w_old + sdf * w) / w_sum, std::min(w_sum, max_weight));
+  leaf.mask->setOn(offset);  // the colour mask is synchronised once per leaf: SyncMasks()
   if (leaf.color && rgb) {
     const openvdb::Vec3f c_old = observed ? leaf.color[offset] : openvdb::Vec3f(0.0f);
     leaf.color[offset] = (c_old * w_old + openvdb::Vec3f(rgb[0], rgb[1], rgb[2]) * w) / w_sum;
   }
 }
 
-/// Gives the weight (and colour) leaf the TSDF leaf's topology after a batch of UpdateVoxel calls.
+/// Gives the colour leaf the packed leaf's topology after a batch of UpdateVoxel calls.
 inline void SyncMasks(const LeafView& leaf) {
-  *leaf.weight_mask = *leaf.tsdf_mask;
-  if (leaf.color_mask) *leaf.color_mask = *leaf.tsdf_mask;
+  if (leaf.color_mask) *leaf.color_mask = *leaf.mask;
 }
 
 }  // namespace voxfuse::fusion_detail

@@ -1,7 +1,7 @@
 #include <voxfuse/fusion/dem_from_volume.hpp>
 
 #include <voxfuse/core/error.hpp>
-#include <voxfuse/core/parallel.hpp>
+#include <voxfuse/core/mesh.hpp>
 #include <voxfuse/fusion/elevation_integration.hpp>
 
 #include <algorithm>
@@ -31,35 +31,14 @@ ElevationMap DemFromVolume(const Volume& volume, const DemFromVolumeConfig& conf
   map_config.units = volume.config().units;
   ElevationMap map(map_config);
 
-  using LeafT = Volume::Grid::TreeType::LeafNodeType;
-  std::vector<const LeafT*> leaves;
-  leaves.reserve(volume.tsdf().tree().leafCount());
-  for (auto it = volume.tsdf().tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
-  std::vector<std::vector<Crossing>> per_leaf(leaves.size());
-  const int threads = ThreadCount(config.num_threads);
-  const auto n = static_cast<long long>(leaves.size());
-#pragma omp parallel num_threads(threads)
-  {
-    auto tsdf = volume.tsdf().getConstAccessor();
-    auto weight = volume.weight().getConstAccessor();
-#pragma omp for schedule(dynamic, 16)
-    for (long long l = 0; l < n; ++l) {
-      std::vector<Crossing>& out = per_leaf[l];
-      for (auto v = leaves[l]->cbeginValueOn(); v; ++v) {
-        const float below = *v;
-        if (below > 0.0f) continue;
-        const openvdb::Coord c = v.getCoord();
-        if (weight.getValue(c) < config.min_weight) continue;
-        const openvdb::Coord up = c.offsetBy(0, 0, 1);
-        float above = 0.0f;
-        if (!tsdf.probeValue(up, above) || above <= 0.0f || weight.getValue(up) < config.min_weight) continue;
-        const double t = static_cast<double>(below) / (static_cast<double>(below) - above);  // in [0, 1)
-        out.push_back({c.x(), c.y(), (c.z() + t) * voxel});
-      }
-    }
-  }
+  // Upward-facing surfaces: negative below, non-negative above, along z.
+  ZeroCrossingConfig zc;
+  zc.axes = 0b100;
+  zc.min_weight = config.min_weight;
+  zc.num_threads = config.num_threads;
   std::vector<Crossing> all;
-  for (const auto& v : per_leaf) all.insert(all.end(), v.begin(), v.end());
+  for (const ZeroCrossing& c : FindZeroCrossings(volume, zc))
+    if (c.rising) all.push_back({c.voxel.x(), c.voxel.y(), (c.voxel.z() + c.t) * voxel});
   // Highest crossing per column first; ties cannot reorder (total order on i, j, z).
   std::sort(all.begin(), all.end(), [](const Crossing& a, const Crossing& b) {
     return std::tie(a.i, a.j, b.z_m) < std::tie(b.i, b.j, a.z_m);

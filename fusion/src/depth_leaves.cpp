@@ -13,8 +13,6 @@ namespace {
 
 constexpr int kTile = 8;  // pixels per tile edge before splitting
 
-inline int FloorDiv8(long long v) { return static_cast<int>(v >= 0 ? v / 8 : -((-v + 7) / 8)); }
-
 class TileCollector {
  public:
   TileCollector(const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera,

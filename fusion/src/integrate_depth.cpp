@@ -25,6 +25,7 @@ struct DepthKernel {
   Eigen::Vector3d t_cw;
   Eigen::Matrix3d R_cw;
   double voxel = 0;
+  VoxelCodec codec{1.0};
 
   /// Updates every voxel of leaf slot i that the image observes; returns the number of updates.
   /// Per row of 8 voxels along z: a branch-free projection pass (vectorisable) gives each voxel its pixel
@@ -44,6 +45,7 @@ struct DepthKernel {
     const int w_i = width;
     const float dmin = min_depth, dmax = max_depth, tr = trunc, wmax = max_weight;
     const Weighting weighting_mode = weighting;
+    const VoxelCodec kcodec = codec;
     fusion_detail::LeafView view;
     bool have_leaf = false;
     size_t updates = 0;
@@ -92,7 +94,7 @@ struct DepthKernel {
             rgb_f[0] = c[0] / 255.0f, rgb_f[1] = c[1] / 255.0f, rgb_f[2] = c[2] / 255.0f;
             rgb_ptr = rgb_f;
           }
-          fusion_detail::UpdateVoxel(view, row | static_cast<openvdb::Index>(z), sdf, w, wmax, rgb_ptr);
+          fusion_detail::UpdateVoxel(view, kcodec, row | static_cast<openvdb::Index>(z), sdf, w, wmax, rgb_ptr);
           ++updates;
         }
       }
@@ -151,6 +153,7 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
   k.R_cw = T_world_camera.linear().transpose();
   k.t_cw = -(k.R_cw * T_world_camera.translation());
   k.voxel = volume.voxel_size_m();
+  k.codec = volume.codec();
   k.R_cw_vs = (k.R_cw * k.voxel).cast<float>();
 
   fusion_detail::UpdateLeaves(batch, k, threads, stats);

@@ -4,19 +4,20 @@
 #include <voxfuse/core/volume.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
 
-#include <memory>
 #include <vector>
 
 namespace voxfuse::fusion_detail {
 
-using FloatLeaf = Volume::Grid::TreeType::LeafNodeType;
+using PackedLeaf = Volume::Leaf;
 using ColorLeaf = openvdb::Vec3fGrid::TreeType::LeafNodeType;
-constexpr int kLeafDim = static_cast<int>(FloatLeaf::DIM);  // 8
+constexpr int kLeafDim = static_cast<int>(PackedLeaf::DIM);  // 8
 
-/// Direct buffer access to one leaf of each grid (colour may be null).
+/// Floor of v / 8 for any sign: the leaf index of a voxel index.
+inline int FloorDiv8(long long v) { return static_cast<int>(v >= 0 ? v / 8 : -((-v + 7) / 8)); }
+
+/// Direct buffer access to one packed leaf and its colour leaf (may be null).
 struct LeafRefs {
-  FloatLeaf* tsdf = nullptr;
-  FloatLeaf* weight = nullptr;
+  PackedLeaf* leaf = nullptr;
   ColorLeaf* color = nullptr;
 };
 
@@ -24,7 +25,7 @@ struct LeafRefs {
 /// thread, one slot per thread at a time) and inserted by Commit(), so no empty leaf is ever added to the tree.
 class LeafBatch {
  public:
-  /// `origins` sorted and unique. Probes the existing leaves (read-only).
+  /// `origins` unique (any order). Probes the existing leaves (read-only).
   LeafBatch(Volume& volume, std::vector<openvdb::Coord> origins, bool with_color);
   LeafBatch(const LeafBatch&) = delete;
   LeafBatch& operator=(const LeafBatch&) = delete;
@@ -47,12 +48,12 @@ class LeafBatch {
   std::vector<openvdb::Coord> origins_;
   std::vector<Slot> slots_;
   bool with_color_;
-  float tsdf_background_;
+  std::int32_t background_;
 };
 
 /// Runs kernel.Run(batch, i) (returns its voxel updates) on every leaf in parallel, commits the batch and adds
 /// the updates and the leaves updated at least once to `stats`. Leaves are disjoint, so any schedule gives the
-/// same result; dynamic keeps both threads busy on a loaded machine.
+/// same result.
 template <typename Kernel>
 void UpdateLeaves(LeafBatch& batch, const Kernel& kernel, int threads, IntegrationStats& stats) {
   size_t updates = 0, touched = 0;

@@ -6,7 +6,9 @@
 
 #include <openvdb/io/File.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <mutex>
 
@@ -16,7 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using detail::Fail;
 
-constexpr const char* kTsdfName = "tsdf";
+constexpr const char* kPackedName = "tsdf_weight";  // voxfuse >= 0.2: one Int32 grid (VoxelCodec)
+constexpr const char* kTsdfName = "tsdf";            // voxfuse 0.1: float TSDF + float weight grids
 constexpr const char* kWeightName = "weight";
 constexpr const char* kColorName = "color";
 
@@ -68,29 +71,41 @@ std::string OptionalString(const openvdb::MetaMap& meta, const char* name) {
   return value ? value->value() : std::string();
 }
 
+// A map written before the compact grid: float TSDF and weight grids of one topology, packed on load.
+Volume::Grid::Ptr PackLegacyGrids(const VolumeConfig& config, const openvdb::FloatGrid& tsdf,
+                                  const openvdb::FloatGrid& weight, const fs::path& file) {
+  if (tsdf.transform() != weight.transform()) Fail(file, "inconsistent map: tsdf and weight grids have different transforms");
+  Volume empty(config);
+  const VoxelCodec& codec = empty.codec();
+  auto grid = Volume::Grid::create(empty.grid().background());
+  grid->setName(kPackedName);
+  grid->setTransform(tsdf.transform().copy());
+  auto acc = grid->getAccessor();
+  auto w = weight.getConstAccessor();
+  for (auto v = tsdf.cbeginValueOn(); v; ++v) {
+    if (!v.isVoxelValue()) Fail(file, "legacy map holds active tiles; re-save it with voxfuse 0.1 after pruning off");
+    const float wt = w.getValue(v.getCoord());
+    if (!std::isfinite(*v) || !std::isfinite(wt) || wt < 0.0f)
+      Fail(file, "corrupt legacy map: non-finite or negative voxel at " + v.getCoord().asVec3i().str());
+    acc.setValueOn(v.getCoord(), codec.Pack(*v, std::min(wt, VoxelCodec::kMaxWeight)));
+  }
+  return grid;
+}
+
 }  // namespace
 
 void SaveVolume(const Volume& volume, const fs::path& file) {
   InitializeOpenVdb();
-  openvdb::GridPtrVec grids;
-  // Shallow copies share the trees (nothing is modified); renaming them does not touch the caller's grids.
-  auto tsdf = volume.tsdf_ptr()->copy();
-  tsdf->setName(kTsdfName);
-  auto weight = volume.weight_ptr()->copy();
-  weight->setName(kWeightName);
-  grids.push_back(tsdf);
-  grids.push_back(weight);
-  if (volume.color()) {
-    auto color = const_cast<openvdb::Vec3fGrid*>(volume.color())->copy();  // shallow, tree shared read-only
-    color->setName(kColorName);
-    grids.push_back(color);
-  }
-  for (auto& grid : grids) grid->setSaveFloatAsHalf(false);  // keep voxels bit-exact
+  openvdb::GridCPtrVec grids;
+  // Volume names its grids "tsdf_weight" and "color" (the names LoadVolume looks for).
+  grids.push_back(volume.grid_ptr());
+  if (const auto color = volume.color_ptr()) grids.push_back(color);
 
   openvdb::MetaMap meta;
   meta.insertMeta("voxel_size_m", openvdb::DoubleMetadata(volume.voxel_size_m()));
   meta.insertMeta("truncation_m", openvdb::DoubleMetadata(volume.truncation_m()));
   meta.insertMeta("units", openvdb::StringMetadata(volume.config().units));
+  meta.insertMeta("voxel_encoding", openvdb::StringMetadata("sdf:int16*truncation/32767,weight:uint16/64"));
   meta.insertMeta("voxfuse_version", openvdb::StringMetadata(VOXFUSE_VERSION));
   meta.insertMeta("created_utc", openvdb::StringMetadata(NowIso8601Utc()));
 
@@ -111,30 +126,32 @@ Volume LoadVolume(const fs::path& file) {
   OpenOrFail(vdb, file);
   try {
     const VolumeConfig config = ConfigFromMeta(*vdb.getMetadata(), file);
-    if (!vdb.hasGrid(kTsdfName) || !vdb.hasGrid(kWeightName))
-      Fail(file, "not a voxfuse map: grids 'tsdf' and 'weight' are required");
-    auto tsdf = openvdb::gridPtrCast<Volume::Grid>(vdb.readGrid(kTsdfName));
-    auto weight = openvdb::gridPtrCast<Volume::Grid>(vdb.readGrid(kWeightName));
-    if (!tsdf || !weight) Fail(file, "grids 'tsdf' and 'weight' must be float grids");
+    Volume::Grid::Ptr grid;
+    if (vdb.hasGrid(kPackedName)) {
+      grid = openvdb::gridPtrCast<Volume::Grid>(vdb.readGrid(kPackedName));
+      if (!grid) Fail(file, std::string("grid '") + kPackedName + "' must be an Int32 grid");
+    } else if (vdb.hasGrid(kTsdfName) && vdb.hasGrid(kWeightName)) {
+      auto tsdf = openvdb::gridPtrCast<openvdb::FloatGrid>(vdb.readGrid(kTsdfName));
+      auto weight = openvdb::gridPtrCast<openvdb::FloatGrid>(vdb.readGrid(kWeightName));
+      if (!tsdf || !weight) Fail(file, "grids 'tsdf' and 'weight' must be float grids");
+      grid = PackLegacyGrids(config, *tsdf, *weight, file);
+    } else {
+      Fail(file, std::string("not a voxfuse map: grid '") + kPackedName +
+                     "' (or, from voxfuse 0.1, grids 'tsdf' and 'weight') is required");
+    }
     openvdb::Vec3fGrid::Ptr color;
     if (vdb.hasGrid(kColorName)) {
       color = openvdb::gridPtrCast<openvdb::Vec3fGrid>(vdb.readGrid(kColorName));
       if (!color) Fail(file, "grid 'color' must be a Vec3f grid");
     }
     vdb.close();
-    Volume volume = [&] {
-      try {
-        return Volume(config, tsdf, weight);
-      } catch (const Error& e) {
-        Fail(file, std::string("inconsistent map: ") + e.what());
-      }
-    }();
-    if (color) {
-      volume.EnableColor();
-      volume.color()->setTree(color->treePtr());
-      volume.color()->setTransform(color->transformPtr());
+    try {
+      Volume volume(config, grid);
+      if (color) volume.SetColor(color);
+      return volume;
+    } catch (const Error& e) {
+      Fail(file, std::string("inconsistent map: ") + e.what());
     }
-    return volume;
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -152,10 +169,12 @@ VolumeInfo ReadVolumeInfo(const fs::path& file) {
     info.config = ConfigFromMeta(*meta, file);
     info.voxfuse_version = OptionalString(*meta, "voxfuse_version");
     info.created_utc = OptionalString(*meta, "created_utc");
-    if (!vdb.hasGrid(kTsdfName) || !vdb.hasGrid(kWeightName))
-      Fail(file, "not a voxfuse map: grids 'tsdf' and 'weight' are required");
+    const bool packed = vdb.hasGrid(kPackedName);
+    if (!packed && !(vdb.hasGrid(kTsdfName) && vdb.hasGrid(kWeightName)))
+      Fail(file, std::string("not a voxfuse map: grid '") + kPackedName +
+                     "' (or, from voxfuse 0.1, grids 'tsdf' and 'weight') is required");
     info.has_color = vdb.hasGrid(kColorName);
-    const auto tsdf_meta = vdb.readGridMetadata(kTsdfName);
+    const auto tsdf_meta = vdb.readGridMetadata(packed ? kPackedName : kTsdfName);
     if (const auto count = tsdf_meta->getMetadata<openvdb::Int64Metadata>(openvdb::GridBase::META_FILE_VOXEL_COUNT))
       info.active_voxel_count = static_cast<std::uint64_t>(count->value());
     vdb.close();

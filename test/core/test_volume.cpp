@@ -45,24 +45,27 @@ TEST(Volume, BoundingBoxAndCountsFollowActiveVoxels) {
   // The band reaches radius 0.36 m; the box edge is the outermost voxel plus half a voxel.
   EXPECT_NEAR(box.max().x(), 0.36, 0.021);
   EXPECT_NEAR(box.min().z(), -0.36, 0.021);
-  EXPECT_GT(volume.MemoryBytes(), volume.ActiveVoxelCount() * 8);  // two floats per voxel at least
+  EXPECT_GE(volume.MemoryBytes(), volume.ActiveVoxelCount() * 4);  // one packed 32-bit value per voxel at least
 }
 
-TEST(Volume, PruneBelowWeightForgetsWeakVoxelsInBothGrids) {
+TEST(Volume, PruneBelowWeightForgetsWeakVoxels) {
   Volume volume(VolumeConfig{0.02, 0.06, "m"});
   test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return test::SphereSdf(p, {0, 0, 0}, 0.3); },
                      Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.5)), 0.06);
   // Give the upper half weight 5, keep the lower half at 1.
   size_t upper = 0;
-  for (auto it = volume.weight().beginValueOn(); it; ++it)
+  const VoxelCodec& codec = volume.codec();
+  for (auto it = volume.grid().beginValueOn(); it; ++it)
     if (it.getCoord().z() > 0) {
-      it.setValue(5.0f);
+      it.setValue(codec.Pack(codec.Sdf(*it), 5.0f));
       ++upper;
     }
   volume.PruneBelowWeight(2.0f);
   EXPECT_EQ(volume.ActiveVoxelCount(), upper);
-  EXPECT_EQ(volume.weight().activeVoxelCount(), upper);
-  for (auto it = volume.tsdf().cbeginValueOn(); it; ++it) EXPECT_GT(it.getCoord().z(), 0);
+  for (auto it = volume.grid().cbeginValueOn(); it; ++it) {
+    EXPECT_GT(it.getCoord().z(), 0);
+    EXPECT_EQ(VoxelCodec::Weight(*it), 5.0f);
+  }
 }
 
 }  // namespace

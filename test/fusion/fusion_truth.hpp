@@ -169,18 +169,13 @@ inline std::vector<Eigen::Vector3d> WellObserved(const sim::Scene& scene, const 
   return kept;
 }
 
-/// True when both grids hold exactly the same active voxels with bit-identical values.
+/// True when both volumes hold exactly the same active voxels with bit-identical packed values.
 inline bool SameGrids(const Volume& a, const Volume& b) {
   if (a.ActiveVoxelCount() != b.ActiveVoxelCount() || a.LeafCount() != b.LeafCount()) return false;
-  auto ta = b.tsdf().getConstAccessor();
-  auto wa = b.weight().getConstAccessor();
-  for (auto it = a.tsdf().cbeginValueOn(); it; ++it) {
-    float v = 0.0f;
-    if (!ta.probeValue(it.getCoord(), v) || v != *it) return false;
-  }
-  for (auto it = a.weight().cbeginValueOn(); it; ++it) {
-    float v = 0.0f;
-    if (!wa.probeValue(it.getCoord(), v) || v != *it) return false;
+  auto acc = b.grid().getConstAccessor();
+  for (auto it = a.grid().cbeginValueOn(); it; ++it) {
+    std::int32_t v = 0;
+    if (!acc.probeValue(it.getCoord(), v) || v != *it) return false;
   }
   return true;
 }

@@ -19,8 +19,9 @@ DepthImage Wall(double z) { return DepthImage(160, 120, static_cast<float>(z)); 
 // Voxel on the optical axis at depth z: x = y = 0 projects onto the principal point, so sdf = wall - z.
 float TsdfAt(const Volume& v, int k, float* weight = nullptr) {
   const openvdb::Coord c(0, 0, k);
-  if (weight) *weight = v.weight().getConstAccessor().getValue(c);
-  return v.tsdf().getConstAccessor().isValueOn(c) ? v.tsdf().getConstAccessor().getValue(c) : NAN;
+  const auto voxel = v.GetVoxel(c);
+  if (weight) *weight = voxel ? voxel->weight : 0.0f;
+  return voxel ? voxel->sdf_m : NAN;
 }
 
 TEST(DepthBehaviour, BandValuesAndInactiveElsewhere) {
@@ -36,9 +37,11 @@ TEST(DepthBehaviour, BandValuesAndInactiveElsewhere) {
   EXPECT_TRUE(std::isnan(TsdfAt(volume, 30)));     // 40 cm in front: no leaf of the band, not carved
   EXPECT_TRUE(std::isnan(TsdfAt(volume, 54)));     // 8 cm behind: occluded, never observed
   // No empty leaf is left behind.
-  for (auto leaf = volume.tsdf().tree().cbeginLeaf(); leaf; ++leaf) EXPECT_FALSE(leaf->isEmpty());
-  for (auto it = volume.weight().cbeginValueOn(); it; ++it) ASSERT_EQ(*it, 1.0f);
-  for (auto it = volume.tsdf().cbeginValueOn(); it; ++it) ASSERT_GE(*it, -kTrunc - 1e-6);
+  for (auto leaf = volume.grid().tree().cbeginLeaf(); leaf; ++leaf) EXPECT_FALSE(leaf->isEmpty());
+  for (auto it = volume.grid().cbeginValueOn(); it; ++it) {
+    ASSERT_EQ(VoxelCodec::Weight(*it), 1.0f);
+    ASSERT_GE(volume.codec().Sdf(*it), -kTrunc - 1e-6);
+  }
 }
 
 TEST(DepthBehaviour, LinearDropoffWeightsBehindTheSurface) {

@@ -82,7 +82,6 @@ TEST(IntegrateDepth, MatchesBruteForceOverEveryVoxel) {
     IntegrateDepth(volume, depth, cam.camera, pose, config);
     const Pose T_cw = pose.inverse();
     size_t required = 0, missing = 0, wrong = 0, active_in_box = 0;
-    auto acc = volume.tsdf().getConstAccessor();
     for (int i = -60; i <= 60; ++i)
       for (int j = -45; j <= 45; ++j)
         for (int k = -5; k <= 70; ++k) {
@@ -99,8 +98,9 @@ TEST(IntegrateDepth, MatchesBruteForceOverEveryVoxel) {
             }
           }
           const bool must = seen && sdf >= -trunc && (sdf <= trunc || (carving && p.z() >= config.min_depth_m));
-          float got = 0.0f;
-          const bool active = acc.probeValue(openvdb::Coord(i, j, k), got);
+          const auto voxel = volume.GetVoxel(openvdb::Coord(i, j, k));
+          const bool active = voxel.has_value();
+          const float got = active ? voxel->sdf_m : 0.0f;
           active_in_box += active ? 1 : 0;
           required += must ? 1 : 0;
           if (must && !active) ++missing;

@@ -118,25 +118,38 @@ TEST(IntegrateScan, ExactValuesAlongOneRay) {
   scan.points = {{2.01, 0.0, 0.0}, {NAN, 0.0, 0.0}, {0.2, 0.0, 0.0}};  // NaN skipped, 0.2 m below min range
   const IntegrationStats stats = IntegrateScan(volume, scan, Pose::Identity());
   EXPECT_EQ(stats.points, 1u);
-  auto acc = volume.tsdf().getConstAccessor();
   // The ray runs along the x axis through voxel centres; it crosses the cells of x in [1.86, 2.16], where
-  // sdf = 2.01 - x; the voxel at 1.85 (sdf 0.16 > truncation) is outside the band and left alone.
+  // sdf = 2.01 - x; the voxel at 1.85 (cell [1.825, 1.875], sdf 0.16 > truncation) is outside the band and
+  // left alone (no carving). Stored distances are exact to half a step of truncation / 32767.
   for (int i = 38; i <= 43; ++i) {
-    float v = 0.0f;
-    ASSERT_TRUE(acc.probeValue(openvdb::Coord(i, 0, 0), v)) << i;
-    EXPECT_NEAR(v, 2.01 - 0.05 * i, 1e-5);
+    const auto v = volume.GetVoxel(openvdb::Coord(i, 0, 0));
+    ASSERT_TRUE(v) << i;
+    EXPECT_NEAR(v->sdf_m, 2.01 - 0.05 * i, 1e-5);
+    EXPECT_EQ(v->weight, 1.0f);
   }
-  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(37, 0, 0)));
-  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(44, 0, 0)));
-  EXPECT_FALSE(acc.isValueOn(openvdb::Coord(40, 1, 0)));
-  EXPECT_EQ(stats.voxel_updates, 6u);
+  EXPECT_FALSE(volume.GetVoxel(openvdb::Coord(37, 0, 0)));
+  EXPECT_FALSE(volume.GetVoxel(openvdb::Coord(44, 0, 0)));
+  // The 8 voxels around the return (x 40-41, y 0-1, z 0-1) are observed with the distance of their centre's
+  // projection on the ray: the 6 off the ray are updated once each, beside the 6 on it.
+  for (int c = 0; c < 8; ++c) {
+    const auto v = volume.GetVoxel(openvdb::Coord(40 + (c & 1), (c >> 1) & 1, (c >> 2) & 1));
+    ASSERT_TRUE(v) << c;
+    EXPECT_NEAR(v->sdf_m, 2.01 - 0.05 * (40 + (c & 1)), 1e-5);
+    EXPECT_EQ(v->weight, 1.0f);
+  }
+  EXPECT_FALSE(volume.GetVoxel(openvdb::Coord(40, -1, 0)));
+  EXPECT_FALSE(volume.GetVoxel(openvdb::Coord(39, 1, 0)));
+  EXPECT_EQ(stats.voxel_updates, 12u);
+  EXPECT_EQ(volume.ActiveVoxelCount(), 12u);
   // Space carving clears the ray from min_range on.
   ScanIntegrationConfig carve;
   carve.space_carving = true;
   Volume carved({0.05, 0.15});
   IntegrateScan(carved, scan, Pose::Identity(), carve);
-  EXPECT_NEAR(carved.tsdf().getConstAccessor().getValue(openvdb::Coord(20, 0, 0)), 0.15, 1e-6);
-  EXPECT_FALSE(carved.tsdf().getConstAccessor().isValueOn(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
+  ASSERT_TRUE(carved.GetVoxel(openvdb::Coord(20, 0, 0)));
+  EXPECT_NEAR(carved.GetVoxel(openvdb::Coord(20, 0, 0))->sdf_m, 0.15, 1e-6);
+  EXPECT_TRUE(carved.GetVoxel(openvdb::Coord(10, 0, 0)));    // the cell of min_range (0.5 m)
+  EXPECT_FALSE(carved.GetVoxel(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
 }
 
 TEST(IntegrateScan, DeterministicAcrossThreadCounts) {

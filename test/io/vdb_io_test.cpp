@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::ExpectErrorNaming;
 
-// Random observed voxels with values that exercise every float bit (no smooth field that compression could hide).
+// Random observed voxels with packed values that exercise every bit (no smooth field that compression could hide).
 Volume MakeVolume(bool with_color) {
   VolumeConfig config;
   config.voxel_size_m = 0.015;
@@ -24,41 +24,33 @@ Volume MakeVolume(bool with_color) {
   if (with_color) volume.EnableColor();
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> coord(-60, 60);  // ~1000 leaves: quick, still many nodes
-  std::uniform_real_distribution<float> sdf(-0.045f, 0.045f), w(0.5f, 100.0f), c(0.0f, 1.0f);
-  auto tsdf = volume.tsdf().getAccessor();
-  auto weight = volume.weight().getAccessor();
+  std::uniform_int_distribution<int> sdf(-32767, 32767), w(1, 65535);
+  std::uniform_real_distribution<float> c(0.0f, 1.0f);
+  auto acc = volume.grid().getAccessor();
   for (int n = 0; n < 20000; ++n) {
     const openvdb::Coord ijk(coord(rng), coord(rng), coord(rng) / 2);
-    tsdf.setValue(ijk, sdf(rng));
-    weight.setValue(ijk, w(rng));
+    acc.setValueOn(ijk, static_cast<std::int32_t>((static_cast<std::uint32_t>(static_cast<std::uint16_t>(sdf(rng))) << 16) |
+                                                  static_cast<std::uint32_t>(w(rng))));
     if (with_color) volume.color()->tree().setValue(ijk, openvdb::Vec3f(c(rng), c(rng), c(rng)));
   }
   return volume;
 }
 
-bool SameBits(float a, float b) { return std::memcmp(&a, &b, sizeof(float)) == 0; }
-
 void ExpectIdentical(const Volume& a, const Volume& b) {
   EXPECT_EQ(a.voxel_size_m(), b.voxel_size_m());
   EXPECT_EQ(a.truncation_m(), b.truncation_m());
   EXPECT_EQ(a.config().units, b.config().units);
-  ASSERT_EQ(a.tsdf().activeVoxelCount(), b.tsdf().activeVoxelCount());
-  ASSERT_EQ(a.weight().activeVoxelCount(), b.weight().activeVoxelCount());
-  EXPECT_TRUE(a.tsdf().tree().hasSameTopology(b.tsdf().tree()));
-  auto tsdf_b = b.tsdf().getConstAccessor();
-  auto weight_b = b.weight().getConstAccessor();
-  auto weight_a = a.weight().getConstAccessor();
+  ASSERT_EQ(a.ActiveVoxelCount(), b.ActiveVoxelCount());
+  EXPECT_TRUE(a.grid().tree().hasSameTopology(b.grid().tree()));
+  auto acc_b = b.grid().getConstAccessor();
   size_t mismatches = 0;
-  for (auto it = a.tsdf().cbeginValueOn(); it; ++it) {
-    const auto ijk = it.getCoord();
-    if (!tsdf_b.isValueOn(ijk) || !SameBits(*it, tsdf_b.getValue(ijk)) ||
-        !SameBits(weight_a.getValue(ijk), weight_b.getValue(ijk)))
-      ++mismatches;
+  for (auto it = a.grid().cbeginValueOn(); it; ++it) {
+    std::int32_t v = 0;
+    if (!acc_b.probeValue(it.getCoord(), v) || v != *it) ++mismatches;
   }
   EXPECT_EQ(mismatches, 0u);
-  EXPECT_EQ(a.tsdf().background(), b.tsdf().background());
-  EXPECT_EQ(a.weight().background(), b.weight().background());
-  EXPECT_DOUBLE_EQ(b.tsdf().voxelSize()[0], a.voxel_size_m());
+  EXPECT_EQ(a.grid().background(), b.grid().background());
+  EXPECT_DOUBLE_EQ(b.grid().voxelSize()[0], a.voxel_size_m());
 }
 
 TEST(VdbIo, RoundTripIsBitExact) {
@@ -68,7 +60,46 @@ TEST(VdbIo, RoundTripIsBitExact) {
   const Volume loaded = LoadVolume(file);
   ExpectIdentical(original, loaded);
   EXPECT_EQ(loaded.color(), nullptr);
-  EXPECT_EQ(original.tsdf().getName(), original.tsdf().getName());  // saving does not rename caller's grids
+}
+
+// Maps written by voxfuse 0.1 hold float "tsdf" and "weight" grids: they load, packed to the codec's precision.
+TEST(VdbIo, LegacyTwoGridMapLoadsPacked) {
+  const auto file = test::ScratchDir("vdb_legacy") / "map.vdb";
+  const double voxel = 0.02, trunc = 0.06;
+  auto tsdf = openvdb::FloatGrid::create(static_cast<float>(trunc));
+  auto weight = openvdb::FloatGrid::create(0.0f);
+  tsdf->setName("tsdf"), weight->setName("weight");
+  tsdf->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+  weight->setTransform(tsdf->transform().copy());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> sdf(-0.06f, 0.06f), w(0.5f, 300.0f);
+  std::vector<std::pair<openvdb::Coord, std::pair<float, float>>> truth;
+  for (int n = 0; n < 2000; ++n) {
+    const openvdb::Coord ijk(n % 37, (n / 37) % 29, n / (37 * 29));
+    truth.push_back({ijk, {sdf(rng), w(rng)}});
+    tsdf->tree().setValueOn(ijk, truth.back().second.first);
+    weight->tree().setValueOn(ijk, truth.back().second.second);
+  }
+  openvdb::MetaMap meta;
+  meta.insertMeta("voxel_size_m", openvdb::DoubleMetadata(voxel));
+  meta.insertMeta("truncation_m", openvdb::DoubleMetadata(trunc));
+  meta.insertMeta("units", openvdb::StringMetadata("m"));
+  {
+    openvdb::io::File out(file.string());
+    out.write(openvdb::GridCPtrVec{tsdf, weight}, meta);
+    out.close();
+  }
+  const Volume loaded = LoadVolume(file);
+  EXPECT_EQ(loaded.ActiveVoxelCount(), truth.size());
+  for (const auto& [ijk, v] : truth) {
+    const auto got = loaded.GetVoxel(ijk);
+    ASSERT_TRUE(got);
+    EXPECT_NEAR(got->sdf_m, v.first, 0.5 * loaded.codec().sdf_step_m() + 1e-7);  // rounding to the nearest step
+    EXPECT_NEAR(got->weight, v.second, 0.5 * VoxelCodec::kWeightStep + 1e-4);
+  }
+  // Saved again, it is a packed map.
+  SaveVolume(loaded, file);
+  ExpectIdentical(loaded, LoadVolume(file));
 }
 
 TEST(VdbIo, RoundTripWithColorAndInfo) {
@@ -89,7 +120,7 @@ TEST(VdbIo, RoundTripWithColorAndInfo) {
   EXPECT_EQ(info.config.truncation_m, 0.045);
   EXPECT_EQ(info.config.units, "m");
   EXPECT_TRUE(info.has_color);
-  EXPECT_EQ(info.active_voxel_count, original.tsdf().activeVoxelCount());
+  EXPECT_EQ(info.active_voxel_count, original.ActiveVoxelCount());
   EXPECT_FALSE(info.voxfuse_version.empty());
   // ISO 8601 UTC: YYYY-MM-DDTHH:MM:SSZ
   ASSERT_EQ(info.created_utc.size(), 20u) << info.created_utc;

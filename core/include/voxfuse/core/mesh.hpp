@@ -3,6 +3,8 @@
 
 #include <voxfuse/core/volume.hpp>
 
+#include <vector>
+
 namespace voxfuse {
 
 struct MeshConfig {
@@ -13,13 +15,34 @@ struct MeshConfig {
 /// Vertex normals are the normalised SDF gradient.
 TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config = {});
 
+struct ZeroCrossingConfig {
+  unsigned axes = 0b111;    ///< bit a set: scan the edges from each voxel to its +x (a = 0), +y (1), +z (2) neighbour
+  float min_weight = 0.0f;  ///< both voxels of an edge must be observed at least this much (and with weight > 0)
+  /// Edges whose SDF changes by more than this many voxels are seams between a front and a back truncation
+  /// band (at occlusion boundaries), not surfaces: a true crossing changes by about one voxel per voxel.
+  float max_jump_voxels = 2.0f;
+  int num_threads = 0;  ///< 0 = OpenMP default
+};
+
+/// A sign change of the SDF on the edge from `voxel` to its +axis neighbour.
+struct ZeroCrossing {
+  openvdb::Coord voxel;
+  int axis = 0;         ///< 0, 1, 2 = x, y, z
+  float t = 0.0f;       ///< linear-interpolation position of the zero in [0, 1] from voxel towards the neighbour
+  bool rising = false;  ///< sdf < 0 at voxel and >= 0 at the neighbour (the surface faces +axis)
+};
+
+/// Every sign change ((a >= 0) != (b >= 0)) on the edges of observed voxels, seams filtered. Deterministic
+/// order: by leaf origin, then voxel offset, then axis, whatever the thread count.
+std::vector<ZeroCrossing> FindZeroCrossings(const Volume& volume, const ZeroCrossingConfig& config = {});
+
 struct SurfacePointsConfig {
   float min_weight = 0.0f;  ///< both voxels of a zero crossing must be observed at least this much
   int num_threads = 0;      ///< 0 = OpenMP default
 };
 
-/// One point per sign change along the x, y and z edges between observed voxels, placed by linear
-/// interpolation, with normal = normalised SDF gradient. Deterministic order (sorted by leaf origin).
+/// One point per zero crossing (FindZeroCrossings on x, y and z edges), placed by linear interpolation, with
+/// normal = normalised SDF gradient; crossings where the gradient cannot be sampled are dropped. Same order.
 PointCloud ExtractSurfacePoints(const Volume& volume, const SurfacePointsConfig& config = {});
 
 }  // namespace voxfuse

@@ -2,6 +2,5 @@
 #pragma once
 
 #include <voxfuse/fusion/integrate_depth.hpp>
-#include <voxfuse/fusion/integrate_range_image.hpp>
 #include <voxfuse/fusion/integrate_scan.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
