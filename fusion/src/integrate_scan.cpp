@@ -17,10 +17,21 @@ using fusion_detail::kLeafDim;
 /// One valid return in index units (voxel = 1), relative to the sensor's voxel `base`.
 struct Ray {
   float dir[3];     ///< unit direction
+  float inv_dir[3]; ///< 1 / dir (inf for a zero component)
   float range;      ///< sensor-to-point distance [voxels]
   float t0, t1;     ///< the updated band along the ray [voxels]
   std::uint32_t point;  ///< index into the scan (colour lookup)
 };
+
+/// floor() as an int without a library call (baseline x86-64 has no rounding instruction).
+inline int FloorInt(float x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i) ? 1 : 0);
+}
+inline int FloorInt(double x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<double>(i) ? 1 : 0);
+}
 
 /// Visits the unit cells (floor of the coordinates) that the segment a -> b passes, from a's cell to b's,
 /// stepping exactly |db - da| cells per axis (Amanatides and Woo, with a fixed step count so rounding cannot
@@ -30,8 +41,8 @@ void ForEachCell(const float a[3], const float b[3], Fn&& fn) {
   int cell[3], end[3], step[3], left = 0;
   float t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
-    cell[k] = static_cast<int>(std::floor(a[k]));
-    end[k] = static_cast<int>(std::floor(b[k]));
+    cell[k] = FloorInt((a[k]));
+    end[k] = FloorInt((b[k]));
     const float d = b[k] - a[k];
     step[k] = end[k] > cell[k] ? 1 : (end[k] < cell[k] ? -1 : 0);
     left += std::abs(end[k] - cell[k]);
@@ -55,13 +66,14 @@ void ForEachCell(const float a[3], const float b[3], Fn&& fn) {
 }
 
 /// Clips the parameter interval [t0, t1] of o + t dir to the box [lo, hi]^3; false when it misses.
-inline bool ClipToBox(const float o[3], const float dir[3], float lo, float hi, float& t0, float& t1) {
+inline bool ClipToBox(const float o[3], const float dir[3], const float inv_dir[3], float lo, float hi, float& t0,
+                      float& t1) {
   for (int k = 0; k < 3; ++k) {
     if (dir[k] == 0.0f) {
       if (o[k] < lo || o[k] > hi) return false;
       continue;
     }
-    const float inv = 1.0f / dir[k];
+    const float inv = inv_dir[k];
     float a = (lo - o[k]) * inv, b = (hi - o[k]) * inv;
     if (a > b) std::swap(a, b);
     t0 = std::max(t0, a), t1 = std::min(t1, b);
@@ -118,10 +130,11 @@ struct ScanKernel {
     for (std::uint32_t q = begin; q < end; ++q) {
       const Ray& ray = (*rays)[(*ray_of)[q]];
       // The band's voxels inside this leaf: DDA over cells shifted by half a voxel so cell == voxel.
+      const float e[3] = {o[0] + ray.range * ray.dir[0], o[1] + ray.range * ray.dir[1], o[2] + ray.range * ray.dir[2]};
       float ta = ray.t0, tb = ray.t1;
       std::array<openvdb::Index, 32> near_end;  // band voxels close to the return, to skip among the corners
       int n_near = 0;
-      if (ClipToBox(o, ray.dir, -0.5f, kLeafDim - 0.5f, ta, tb)) {
+      if (ClipToBox(o, ray.dir, ray.inv_dir, -0.5f, kLeafDim - 0.5f, ta, tb)) {
         float a[3], b[3];
         for (int k = 0; k < 3; ++k) {
           a[k] = std::clamp(o[k] + ta * ray.dir[k] + 0.5f, 0.0f, kLeafDim - 1e-3f);
@@ -129,17 +142,15 @@ struct ScanKernel {
         }
         ForEachCell(a, b, [&](int x, int y, int z) {
           update(ray, x, y, z);
-          const float dx = x - (o[0] + ray.range * ray.dir[0]), dy = y - (o[1] + ray.range * ray.dir[1]),
-                      dz = z - (o[2] + ray.range * ray.dir[2]);
+          const float dx = x - e[0], dy = y - e[1], dz = z - e[2];
           if (n_near < static_cast<int>(near_end.size()) && dx * dx + dy * dy + dz * dz <= 3.0f)
             near_end[n_near++] = static_cast<openvdb::Index>((x << 6) | (y << 3) | z);
           return true;
         });
       }
       // The 8 voxels the SDF at the return is interpolated from, so every return is observed by its cell.
-      const float e[3] = {o[0] + ray.range * ray.dir[0], o[1] + ray.range * ray.dir[1], o[2] + ray.range * ray.dir[2]};
-      const int ex = static_cast<int>(std::floor(e[0])), ey = static_cast<int>(std::floor(e[1])),
-                ez = static_cast<int>(std::floor(e[2]));
+      const int ex = FloorInt((e[0])), ey = FloorInt((e[1])),
+                ez = FloorInt((e[2]));
       for (int c = 0; c < 8; ++c) {
         const int x = ex + (c & 1), y = ey + ((c >> 1) & 1), z = ez + ((c >> 2) & 1);
         if (x < 0 || y < 0 || z < 0 || x >= kLeafDim || y >= kLeafDim || z >= kLeafDim) continue;
@@ -174,8 +185,8 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const double vs = volume.voxel_size_m(), inv_vs = 1.0 / vs;
   const double trunc_vox = volume.truncation_m() * inv_vs;
   const Eigen::Vector3d o_idx = T_world_sensor.translation() * inv_vs;
-  const openvdb::Coord base(static_cast<int>(std::floor(o_idx.x())), static_cast<int>(std::floor(o_idx.y())),
-                            static_cast<int>(std::floor(o_idx.z())));
+  const openvdb::Coord base(FloorInt((o_idx.x())), FloorInt((o_idx.y())),
+                            FloorInt((o_idx.z())));
   const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(base.x(), base.y(), base.z());
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const double t_start_carve = config.min_range_m * inv_vs;
@@ -205,7 +216,10 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
       const Eigen::Vector3d dir = R * (p / r);
       Ray ray;
-      for (int k = 0; k < 3; ++k) ray.dir[k] = static_cast<float>(dir[k]);
+      for (int k = 0; k < 3; ++k) {
+        ray.dir[k] = static_cast<float>(dir[k]);
+        ray.inv_dir[k] = 1.0f / ray.dir[k];
+      }
       ray.range = static_cast<float>(r * inv_vs);
       ray.t0 = static_cast<float>(config.space_carving ? t_start_carve : std::max(0.0, r * inv_vs - trunc_vox));
       ray.t1 = static_cast<float>(r * inv_vs + trunc_vox);
@@ -219,7 +233,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
         const double o_k = o_rel[k] + (base[k] - bl[k]);  // sensor relative to bl [voxels]
         a[k] = static_cast<float>((o_k + ray.t0 * dir[k] + 0.5) / kLeafDim);
         b[k] = static_cast<float>((o_k + ray.t1 * dir[k] + 0.5) / kLeafDim);
-        corner[k] = static_cast<int>(std::floor(o_k + r * inv_vs * dir[k]));
+        corner[k] = FloorInt((o_k + r * inv_vs * dir[k]));
       }
       const size_t first = pairs.size();
       // A straight segment never revisits a cell: the band's leaves are unique.

@@ -53,7 +53,8 @@ TEST(DepthBehaviour, LinearDropoffWeightsBehindTheSurface) {
   TsdfAt(volume, 48, &w);
   EXPECT_NEAR(w, 1.0, 1e-6);  // in front: full weight
   TsdfAt(volume, 52, &w);
-  EXPECT_NEAR(w, 1.0 - 0.04 / kTrunc, 1e-5);  // 4 cm behind: 1 - 4/6
+  // 4 cm behind: 1 - 4/6, stored to the nearest weight step (VoxelCodec: 1/64).
+  EXPECT_NEAR(w, 1.0 - 0.04 / kTrunc, 0.5 * VoxelCodec::kWeightStep + 1e-6);
 }
 
 TEST(DepthBehaviour, MaxWeightLetsNewObservationsWin) {

@@ -5,6 +5,7 @@
 
 #include <openvdb/openvdb.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -37,8 +38,9 @@ class VoxelCodec {
   static float Weight(std::int32_t v) { return static_cast<float>(static_cast<std::uint32_t>(v) & 0xffffu) * kWeightStep; }
   /// Packs sdf_m (clamped to +-truncation) and weight (clamped to [0, kMaxWeight]), each rounded to nearest.
   std::int32_t Pack(float sdf_m, float weight) const {
-    const float q = std::fmin(std::fmax(sdf_m * inv_sdf_step_, -32767.0f), 32767.0f);
-    const float w = std::fmin(std::fmax(weight * (1.0f / kWeightStep), 0.0f), 65535.0f);
+    // std::min/max (not fmin/fmax, which are library calls without -ffinite-math-only): inputs are finite.
+    const float q = std::min(std::max(sdf_m * inv_sdf_step_, -32767.0f), 32767.0f);
+    const float w = std::min(std::max(weight * (1.0f / kWeightStep), 0.0f), 65535.0f);
     const auto qi = static_cast<std::int32_t>(q + std::copysign(0.5f, q));
     const auto wi = static_cast<std::uint32_t>(w + 0.5f);
     return static_cast<std::int32_t>((static_cast<std::uint32_t>(static_cast<std::uint16_t>(qi)) << 16) | wi);
