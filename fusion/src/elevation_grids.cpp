@@ -1,5 +1,7 @@
 #include <voxfuse/fusion/elevation_grids.hpp>
 
+#include "elevation_map_writer.hpp"
+
 #include <voxfuse/core/error.hpp>
 
 #include <string>
@@ -91,12 +93,13 @@ ElevationMap ElevationMapFromGrids(const openvdb::GridPtrVec& grids) {
   auto a_var = variance->getConstAccessor(), a_lo = lo->getConstAccessor(), a_hi = hi->getConstAccessor();
   auto a_count = count->getConstAccessor(), a_gated = gated->getConstAccessor();
   auto a_time = time->getConstAccessor();
+  const internal::ElevationMapWriter writer(map);
   for (auto it = mean->cbeginValueOn(); it; ++it) {
     const openvdb::Coord c = it.getCoord();
     Require(c.z() == 0, "elevation map grids: 'mean_m' has a cell off the k = 0 slab");
     Require(a_var.isValueOn(c) && a_count.isValueOn(c) && a_time.isValueOn(c),
             "elevation map grids: layers disagree in topology");
-    ElevationCell& cell = map.mutable_cells()[static_cast<size_t>(map.FindOrInsert({c.x(), c.y()}))];
+    ElevationCell& cell = writer.cells()[static_cast<size_t>(writer.FindOrInsert({c.x(), c.y()}))];
     cell.mean_m = *it;
     cell.variance_m2 = a_var.getValue(c);
     cell.min_m = a_lo.getValue(c);

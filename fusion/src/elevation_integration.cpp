@@ -1,5 +1,7 @@
 #include <voxfuse/fusion/elevation_integration.hpp>
 
+#include "elevation_map_writer.hpp"
+
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/parallel.hpp>
 
@@ -9,28 +11,10 @@
 #include <limits>
 #include <vector>
 
-#ifdef _OPENMP
 #include <omp.h>
-#endif
 
 namespace voxfuse {
 namespace {
-
-int ThreadId() {
-#ifdef _OPENMP
-  return omp_get_thread_num();
-#else
-  return 0;
-#endif
-}
-
-int TeamSize() {
-#ifdef _OPENMP
-  return omp_get_num_threads();
-#else
-  return 1;
-#endif
-}
 
 /// floor() for |v| < 2^30 without a libm call (baseline x86-64 has no SSE4.1 round instruction).
 inline std::int32_t FloorToInt(double v) {
@@ -40,7 +24,7 @@ inline std::int32_t FloorToInt(double v) {
 
 /// Reused buffers (one set per calling thread) so repeated scans do not reallocate.
 struct Scratch {
-  std::vector<CellKey> keys;           ///< per point; i == ElevationMap::kSkipKey for dropped points
+  std::vector<CellKey> keys;           ///< per point; i == internal::kSkipKey for dropped points
   std::vector<float> z_m, noise_var_m2;
   std::vector<std::int32_t> positions;  ///< per point: its cell in map.cells(), -1 when dropped
   std::vector<std::uint64_t> touched;   ///< one bit per cell position in the scan's position range
@@ -150,7 +134,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     const double u = p.x() * inv_cell, v = p.y() * inv_cell;
     if (!(std::abs(u) < kLimit && std::abs(v) < kLimit && std::isfinite(p.z()) && range >= config.min_range_m &&
           range <= config.max_range_m)) {  // NaN fails every comparison
-      s.keys[q].i = ElevationMap::kSkipKey;
+      s.keys[q].i = internal::kSkipKey;
       ++dropped;
       continue;
     }
@@ -161,10 +145,11 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   }
   stats.points_dropped = dropped;
   // New cells get positions in input order of their first point: the same map for any thread count.
-  stats.cells_created = map.FindOrInsertMany(s.keys, s.positions, threads);
+  const internal::ElevationMapWriter writer(map);
+  stats.cells_created = writer.FindOrInsertMany(s.keys, s.positions, threads);
 
   // Fold: each thread owns blocks of cell positions and visits every point in input order, fusing its own.
-  std::vector<ElevationCell>& cells = map.mutable_cells();
+  std::vector<ElevationCell>& cells = writer.cells();
   std::int32_t pos_min = std::numeric_limits<std::int32_t>::max(), pos_max = -1;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(min : pos_min) reduction(max : pos_max)
   for (std::int64_t q = 0; q < nn; ++q) {
@@ -184,7 +169,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
   size_t fused = 0, gated = 0, touched = 0;
 #pragma omp parallel num_threads(threads) reduction(+ : fused, gated, touched)
   {
-    const int owner = ThreadId(), team = TeamSize();
+    const int owner = omp_get_thread_num(), team = omp_get_num_threads();
     for (size_t q = 0; q < n; ++q) {
       const std::int32_t pos = s.positions[q];
       if (pos < 0 || (pos >> kOwnerBlockShift) % team != owner) continue;

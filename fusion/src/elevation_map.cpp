@@ -1,5 +1,7 @@
 #include <voxfuse/fusion/elevation_map.hpp>
 
+#include "elevation_map_writer.hpp"
+
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/parallel.hpp>
 
@@ -8,6 +10,9 @@
 #include <limits>
 
 namespace voxfuse {
+
+using internal::kSkipKey;
+using internal::PackedCoord;
 
 ElevationMap::ElevationMap(const ElevationMapConfig& config) : config_(config) {
   Require(std::isfinite(config.cell_size_m) && config.cell_size_m > 0.0,
@@ -56,57 +61,6 @@ const ElevationCell* ElevationMap::Find(const CellKey& key) const {
   return k < 0 ? nullptr : &cells_[static_cast<size_t>(k)];
 }
 
-ElevationCell* ElevationMap::Find(const CellKey& key) {
-  const std::int32_t k = IndexOf(key);
-  return k < 0 ? nullptr : &cells_[static_cast<size_t>(k)];
-}
-
-std::int32_t ElevationMap::FindOrInsert(const CellKey& key) {
-  const openvdb::Coord c = PackedCoord(key);
-  std::int32_t k = index_->tree().getValue(c);
-  if (k >= 0) return k;
-  Require(cells_.size() < static_cast<size_t>(std::numeric_limits<std::int32_t>::max()),
-          "ElevationMap: more than 2^31 cells");
-  k = static_cast<std::int32_t>(cells_.size());
-  index_->tree().setValue(c, k);
-  cells_.emplace_back();
-  keys_.push_back(key);
-  return k;
-}
-
-size_t ElevationMap::FindOrInsertMany(const std::vector<CellKey>& keys, std::vector<std::int32_t>& positions,
-                                      int num_threads) {
-  const std::int64_t n = static_cast<std::int64_t>(keys.size());
-  positions.resize(keys.size());
-  const int threads = ThreadCount(num_threads);
-#pragma omp parallel num_threads(threads)
-  {
-    auto accessor = index_->getConstAccessor();  // one cached accessor per thread
-#pragma omp for schedule(static)
-    for (std::int64_t q = 0; q < n; ++q)
-      positions[q] = keys[q].i == kSkipKey ? -1 : accessor.getValue(PackedCoord(keys[q]));
-  }
-  size_t created = 0;
-  auto accessor = index_->getAccessor();
-  for (std::int64_t q = 0; q < n; ++q) {
-    if (positions[q] >= 0 || keys[q].i == kSkipKey) continue;
-    if (q > 0 && keys[q] == keys[q - 1]) {  // scans are coherent: runs of one new cell skip the tree
-      positions[q] = positions[q - 1];
-      continue;
-    }
-    const openvdb::Coord c = PackedCoord(keys[q]);
-    std::int32_t k = accessor.getValue(c);  // a duplicate key in `keys` may have been inserted just now
-    if (k < 0) {
-      k = static_cast<std::int32_t>(cells_.size());
-      accessor.setValue(c, k);
-      cells_.emplace_back();
-      keys_.push_back(keys[q]);
-      ++created;
-    }
-    positions[q] = k;
-  }
-  return created;
-}
 
 std::optional<double> ElevationMap::ElevationWorld(const CellKey& key) const {
   const ElevationCell* cell = Find(key);
@@ -152,4 +106,54 @@ size_t ElevationMap::MemoryBytes() const {
   return cells_.capacity() * sizeof(ElevationCell) + keys_.capacity() * sizeof(CellKey) + index_->memUsage();
 }
 
+namespace internal {
+
+std::int32_t ElevationMapWriter::FindOrInsert(const CellKey& key) const {
+  const openvdb::Coord c = PackedCoord(key);
+  std::int32_t k = map_.index_->tree().getValue(c);
+  if (k >= 0) return k;
+  Require(map_.cells_.size() < static_cast<size_t>(std::numeric_limits<std::int32_t>::max()),
+          "ElevationMap: more than 2^31 cells");
+  k = static_cast<std::int32_t>(map_.cells_.size());
+  map_.index_->tree().setValue(c, k);
+  map_.cells_.emplace_back();
+  map_.keys_.push_back(key);
+  return k;
+}
+
+size_t ElevationMapWriter::FindOrInsertMany(const std::vector<CellKey>& keys, std::vector<std::int32_t>& positions,
+                                            int num_threads) const {
+  const std::int64_t n = static_cast<std::int64_t>(keys.size());
+  positions.resize(keys.size());
+  const int threads = ThreadCount(num_threads);
+#pragma omp parallel num_threads(threads)
+  {
+    auto accessor = map_.index_->getConstAccessor();  // one cached accessor per thread
+#pragma omp for schedule(static)
+    for (std::int64_t q = 0; q < n; ++q)
+      positions[q] = keys[q].i == kSkipKey ? -1 : accessor.getValue(PackedCoord(keys[q]));
+  }
+  size_t created = 0;
+  auto accessor = map_.index_->getAccessor();
+  for (std::int64_t q = 0; q < n; ++q) {
+    if (positions[q] >= 0 || keys[q].i == kSkipKey) continue;
+    if (q > 0 && keys[q] == keys[q - 1]) {  // scans are coherent: runs of one new cell skip the tree
+      positions[q] = positions[q - 1];
+      continue;
+    }
+    const openvdb::Coord c = PackedCoord(keys[q]);
+    std::int32_t k = accessor.getValue(c);  // a duplicate key in `keys` may have been inserted just now
+    if (k < 0) {
+      k = static_cast<std::int32_t>(map_.cells_.size());
+      accessor.setValue(c, k);
+      map_.cells_.emplace_back();
+      map_.keys_.push_back(keys[q]);
+      ++created;
+    }
+    positions[q] = k;
+  }
+  return created;
+}
+
+}  // namespace internal
 }  // namespace voxfuse

@@ -5,7 +5,6 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
-#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,9 +44,15 @@ struct CellBounds {
   bool empty() const { return i_min > i_max; }
 };
 
-/// Cells live in a dense array (cells(), keys() in insertion order); an openvdb::Int32Grid maps each (i, j) to
-/// its position. The grid packs one leaf with 8 x 64 cells (i fastest in x, j split over y and z), so the index
-/// costs about 4 bytes per cell. Not thread-safe for concurrent writes; const methods may run concurrently.
+namespace internal {
+class ElevationMapWriter;  // fusion-internal write access (fusion/src/elevation_map_writer.hpp)
+}
+
+/// A map of observed cells. Users read it; it is written by IntegrateCloud() (elevation_integration.hpp),
+/// DemFromVolume() (dem_from_volume.hpp) and ElevationMapFromGrids() (elevation_grids.hpp: grids that io reads).
+/// Cells live in a dense array: cells()[q] is the cell at keys()[q], q in insertion order, and positions never
+/// change once assigned. An OpenVDB index tree maps (i, j) to q at about 4 bytes per cell. Not thread-safe for
+/// concurrent writes; const methods may run concurrently.
 class ElevationMap {
  public:
   explicit ElevationMap(const ElevationMapConfig& config = {});
@@ -68,24 +73,18 @@ class ElevationMap {
   /// Cell centre in world coordinates (x, y).
   Eigen::Vector2d CellCenterWorld(const CellKey& key) const;
 
+  /// Number of cells: those some point reached (count is 0 when every point of a cell was gated).
   size_t size() const { return cells_.size(); }
   bool empty() const { return cells_.empty(); }
+  /// The cells, in insertion order; cells()[q] belongs to keys()[q].
   const std::vector<ElevationCell>& cells() const { return cells_; }
-  std::vector<ElevationCell>& mutable_cells() { return cells_; }
+  /// The key of each cell, parallel to cells().
   const std::vector<CellKey>& keys() const { return keys_; }
 
-  /// Position of (i, j) in cells(), or -1 when unobserved.
+  /// Position of (i, j) in cells(), or -1 when the cell does not exist.
   std::int32_t IndexOf(const CellKey& key) const;
+  /// The cell at (i, j), or nullptr when it does not exist. Valid until the map is next written.
   const ElevationCell* Find(const CellKey& key) const;
-  ElevationCell* Find(const CellKey& key);
-  /// Position of (i, j), inserting an empty cell (count 0) when absent.
-  std::int32_t FindOrInsert(const CellKey& key);
-  /// CellKey::i of an entry FindOrInsertMany skips (never a real cell: indices stay below 2^30).
-  static constexpr std::int32_t kSkipKey = std::numeric_limits<std::int32_t>::min();
-  /// Positions of many keys (parallel look-up, then serial insertion of the new ones in key order).
-  /// A key with i == kSkipKey gets position -1 and is not inserted. Returns the number of cells created.
-  /// `num_threads` 0 = OpenMP default.
-  size_t FindOrInsertMany(const std::vector<CellKey>& keys, std::vector<std::int32_t>& positions, int num_threads);
 
   /// World elevation (origin z + mean) of an observed cell with count > 0.
   std::optional<double> ElevationWorld(const CellKey& key) const;
@@ -93,21 +92,17 @@ class ElevationMap {
   /// else the containing cell's mean; nullopt when that cell is unobserved.
   std::optional<double> SampleWorld(double x_world, double y_world) const;
 
+  /// Inclusive bounds of keys(); empty() when the map has no cells.
   CellBounds Bounds() const;
   /// Bytes held: cell array, key array and the index tree.
   size_t MemoryBytes() const;
 
  private:
+  friend class internal::ElevationMapWriter;
   ElevationMapConfig config_;
   openvdb::Int32Grid::Ptr index_;
   std::vector<ElevationCell> cells_;
   std::vector<CellKey> keys_;
 };
-
-/// Where (i, j) lives in the packed index tree.
-inline openvdb::Coord PackedCoord(const CellKey& key) {
-  // j = 64 q + 8 r + s (floor division; arithmetic shifts): y = 8 q + s, z = r. Every leaf is fully usable.
-  return openvdb::Coord(key.i, (key.j >> 6) * 8 + (key.j & 7), (key.j >> 3) & 7);
-}
 
 }  // namespace voxfuse
