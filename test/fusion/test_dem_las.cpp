@@ -10,13 +10,22 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iostream>
 #include <numeric>
 #include <random>
+#include <sstream>
+#include <string>
 #include <unordered_map>
 
 namespace voxfuse {
 namespace {
+
+/// Metrics go to the test's record (`--gtest_output=xml`), not to the log of passing runs.
+void RecordMetric(const std::string& key, double value) {
+  std::ostringstream text;
+  text.precision(9);  // counts print exactly, metrics to 9 digits
+  text << value;
+  ::testing::Test::RecordProperty(key, text.str());
+}
 
 constexpr const char* kTile = "aerial_lidar_las/file_with_both_wkt_and_geotiff_vlrs.las";
 
@@ -73,10 +82,14 @@ TEST(DemLas, GroundDemPredictsHeldOutPointsNoWorseThanCellMean) {
     ++n_test;
   }
   const double rmse_dem = std::sqrt(se_dem / n_test), rmse_mean = std::sqrt(se_mean / n_test);
-  std::cout << ground.size() << " ground points, " << n_train << " train, " << n_test << " held out in observed cells ("
-            << n_missing << " in empty cells): RMSE DEM (bilinear, gated Welford) " << rmse_dem
-            << " m, DEM nearest cell " << std::sqrt(se_nearest / n_test) << " m, per-cell mean " << rmse_mean
-            << " m (EPSG " << las.header.epsg << ")\n";
+  RecordMetric("ground_points", static_cast<double>(ground.size()));
+  RecordMetric("train_points", static_cast<double>(n_train));
+  RecordMetric("held_out_in_observed_cells", static_cast<double>(n_test));
+  RecordMetric("held_out_in_empty_cells", static_cast<double>(n_missing));
+  RecordMetric("rmse_dem_bilinear", rmse_dem);  // in the tile's units (US survey feet)
+  RecordMetric("rmse_dem_nearest_cell", std::sqrt(se_nearest / n_test));
+  RecordMetric("rmse_cell_mean", rmse_mean);
+  RecordMetric("epsg", las.header.epsg);
   EXPECT_GT(n_test, (ground.size() - n_train) * 9 / 10);
   EXPECT_LE(rmse_dem, rmse_mean);
   EXPECT_LT(rmse_dem, 0.5);  // a 1 m ground DEM of gentle terrain: decimetres, not metres

@@ -10,13 +10,22 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iostream>
 #include <map>
-#include <set>
 #include <random>
+#include <set>
+#include <sstream>
+#include <string>
 
 namespace voxfuse {
 namespace {
+
+/// Metrics go to the test's record (`--gtest_output=xml`), not to the log of passing runs.
+void RecordMetric(const std::string& key, double value) {
+  std::ostringstream text;
+  text.precision(9);  // counts print exactly, metrics to 9 digits
+  text << value;
+  ::testing::Test::RecordProperty(key, text.str());
+}
 
 constexpr double kWallX = 8.0, kWallHalfThickness = 0.15, kWallHeight = 1.0, kLidarNoise = 0.01;
 
@@ -95,8 +104,11 @@ TEST(DemSimulator, ElevationRmseWithinQuarterCellPlusNoise) {
       ++n_cont;
     }
     const double rmse_all = std::sqrt(se_all / n_all), rmse_cont = std::sqrt(se_cont / n_cont);
-    std::cout << "cell " << cell << " m: " << n_all << " cells, RMSE all " << rmse_all << " m, " << n_cont
-              << " cells off vertical faces: RMSE " << rmse_cont << " m\n";
+    const std::string tag = "cell_" + std::to_string(static_cast<int>(std::lround(cell * 100))) + "cm_";
+    RecordMetric(tag + "cells", static_cast<double>(n_all));
+    RecordMetric(tag + "rmse_all_m", rmse_all);
+    RecordMetric(tag + "cells_off_vertical_faces", static_cast<double>(n_cont));
+    RecordMetric(tag + "rmse_off_vertical_faces_m", rmse_cont);
     EXPECT_GT(n_all, static_cast<size_t>(300.0 / (cell * cell)));  // at least ~300 m^2 mapped
     EXPECT_GT(n_cont, n_all * 95 / 100);                          // faces are a thin minority
     EXPECT_LE(rmse_cont, cell / 4 + kLidarNoise);                 // the bound
@@ -131,7 +143,8 @@ TEST(DemSimulator, WallIsOneStepInOnePlace) {
     EXPECT_LE(std::lround((*hi - *lo) / cell) + 1, static_cast<long>(xs.size()) + 0) << "row " << row;
     rows_with_step += rows_with_ground.count(row);
   }
-  std::cout << rows_with_step << " of " << rows_with_ground.size() << " rows at the wall show its step\n";
+  RecordMetric("wall_rows", static_cast<double>(rows_with_ground.size()));
+  RecordMetric("wall_rows_with_step", static_cast<double>(rows_with_step));
   EXPECT_GE(rows_with_step, rows_with_ground.size() * 9 / 10);
 }
 
@@ -170,9 +183,11 @@ TEST(DemSimulator, PoseNoiseRaisesVarianceWhereScansDisagree) {
   };
   ASSERT_GT(ratio_multi.size(), 500u);
   ASSERT_GT(ratio_single.size(), 100u);
-  std::cout << "variance ratio noisy/exact poses: median " << median(ratio_multi) << " over " << ratio_multi.size()
-            << " cells seen by >= 3 scans, " << median(ratio_single) << " over " << ratio_single.size()
-            << " cells seen by exactly one\n";
+  // Ratio of variances with noisy over exact poses.
+  RecordMetric("variance_ratio_median_seen_3_plus", median(ratio_multi));
+  RecordMetric("cells_seen_3_plus", static_cast<double>(ratio_multi.size()));
+  RecordMetric("variance_ratio_median_seen_once", median(ratio_single));
+  RecordMetric("cells_seen_once", static_cast<double>(ratio_single.size()));
   EXPECT_GT(median(ratio_multi), 2.0);   // inconsistent scans spread each cell's heights
   EXPECT_LT(median(ratio_single), 1.5);  // a single scan stays consistent with itself
 }
@@ -204,8 +219,11 @@ TEST(DemSimulator, DemFromVolumeAgreesWithDirectDemWithinOneVoxel) {
   double ss = 0;
   for (double d : diff) ss += d * d;
   const double rms = std::sqrt(ss / diff.size()), p95 = diff[diff.size() * 95 / 100];
-  std::cout << diff.size() << " common cells: |volume DEM - direct DEM| RMS " << rms << " m, 95th percentile " << p95
-            << " m, max " << diff.back() << " m (voxel 0.1 m)\n";
+  // |volume DEM - direct DEM| over the cells both observe.
+  RecordMetric("common_cells", static_cast<double>(diff.size()));
+  RecordMetric("volume_vs_direct_rms_m", rms);
+  RecordMetric("volume_vs_direct_p95_m", p95);
+  RecordMetric("volume_vs_direct_max_m", diff.back());
   EXPECT_LE(rms, vc.voxel_size_m);
   EXPECT_LE(p95, vc.voxel_size_m);
 }

@@ -1,5 +1,9 @@
 voxfuse_add_test(test_io
-  SOURCES atomic_file_test.cpp vdb_io_test.cpp image_io_test.cpp mesh_io_test.cpp trajectory_io_test.cpp
-          depth_log_test.cpp point_cloud_io_test.cpp kitti_test.cpp
-          las_test.cpp
+  SOURCES test_atomic_file.cpp test_vdb_io.cpp test_image_io.cpp test_mesh_io.cpp test_trajectory_io.cpp
+          test_depth_log.cpp test_point_cloud_io.cpp test_kitti.cpp
+          test_las.cpp
   DEPS voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
+# DEM files (GeoTIFF, 16-bit PNG, hillshade, map files) from maps that fusion builds.
+if(TARGET voxfuse::fusion)
+  voxfuse_add_test(test_dem_io SOURCES test_dem_io.cpp DEPS voxfuse::fusion voxfuse::io)
+endif()

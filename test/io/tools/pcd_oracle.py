@@ -1,4 +1,4 @@
-# Independent oracle for test/io/point_cloud_io_test.cpp: decodes PCD (binary / binary_compressed LZF) in pure
+# Independent oracle for test/io/test_point_cloud_io.cpp: decodes PCD (binary / binary_compressed LZF) in pure
 # Python and prints point count, finite count, first finite point, mean and first colour.
 # Usage: python3 pcd_oracle.py /work/shared/data/pcl_object_recognition/*.pcd
 import struct, sys, math
