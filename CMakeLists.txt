@@ -10,9 +10,16 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(VOXFUSE_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Tests and examples are built by default only when voxfuse is the top-level project, not inside another's build
+# (add_subdirectory / FetchContent). PROJECT_IS_TOP_LEVEL needs CMake 3.21.
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(VOXFUSE_IS_TOP_LEVEL ON)
+else()
+  set(VOXFUSE_IS_TOP_LEVEL OFF)
+endif()
+option(VOXFUSE_BUILD_TESTS "Build the GoogleTest suite" ${VOXFUSE_IS_TOP_LEVEL})
 option(VOXFUSE_BUILD_BENCHMARKS "Build the Google Benchmark programs (need Open3D and PCL as peers)" OFF)
-option(VOXFUSE_BUILD_EXAMPLES "Build the example programs" ON)
+option(VOXFUSE_BUILD_EXAMPLES "Build the example programs" ${VOXFUSE_IS_TOP_LEVEL})
 option(VOXFUSE_BUILD_CLI "Build the voxfuse command-line tool" ON)
 set(VOXFUSE_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 set(VOXFUSE_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH

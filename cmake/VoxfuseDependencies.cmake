@@ -1,9 +1,13 @@
 # Every dependency is a Debian 12 package; scripts/install_deps.sh installs them.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# OpenMP is required: every parallel loop is an OpenMP pragma (voxfuse/core/parallel.hpp).
 find_package(OpenMP REQUIRED)
 find_package(TBB REQUIRED)
-# Debian ships OpenVDB's find module here rather than a config package.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+include(VoxfuseFindOpenVDB)
+voxfuse_add_openvdb_module_path()
+if(VOXFUSE_OPENVDB_ERROR)
+  message(FATAL_ERROR "voxfuse: ${VOXFUSE_OPENVDB_ERROR}")
+endif()
 find_package(OpenVDB REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 

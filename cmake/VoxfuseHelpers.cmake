@@ -1,3 +1,11 @@
+# Installed programs find the installed libraries beside them (shared builds): RUNPATH $ORIGIN/<bin to lib>, and
+# libraries $ORIGIN, both relative so the install prefix can move. Folders of dependencies outside the system ones
+# (e.g. an OpenVDB under /opt) stay on the RUNPATH too.
+file(RELATIVE_PATH _voxfuse_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+set(VOXFUSE_PROGRAM_INSTALL_RPATH "$ORIGIN/${_voxfuse_bin_to_lib}")
+set(VOXFUSE_LIBRARY_INSTALL_RPATH "$ORIGIN")
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
+
 # voxfuse_add_library(<module> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
 # Defines target voxfuse_<module>, alias voxfuse::<module>, headers under <module>/include.
 function(voxfuse_add_library module)
@@ -5,7 +13,9 @@ function(voxfuse_add_library module)
   set(target voxfuse_${module})
   add_library(${target} ${ARG_SOURCES})
   add_library(voxfuse::${module} ALIAS ${target})
-  set_target_properties(${target} PROPERTIES EXPORT_NAME ${module} OUTPUT_NAME voxfuse_${module})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${module} OUTPUT_NAME voxfuse_${module}
+    INSTALL_RPATH "${VOXFUSE_LIBRARY_INSTALL_RPATH}"
+    DEFINE_SYMBOL "")  # no <target>_EXPORTS: shared and static builds compile alike (ccache hits across them)
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -34,6 +44,7 @@ endfunction()
 function(voxfuse_add_executable name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  set_target_properties(${name} PROPERTIES INSTALL_RPATH "${VOXFUSE_PROGRAM_INSTALL_RPATH}")
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
   voxfuse_set_warnings(${name})
   voxfuse_set_sanitizers(${name})

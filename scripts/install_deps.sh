@@ -2,7 +2,7 @@
 # Installs every build and test dependency from Debian 12's apt (idempotent; uses sudo when not root).
 # Set VOXFUSE_WITH_PEERS=1 to also install the benchmark peers (Open3D).
 set -euo pipefail
-packages=(build-essential cmake git pkg-config
+packages=(build-essential cmake git pkg-config ccache
   libeigen3-dev libopenvdb-dev libtbb-dev libopencv-dev libpcl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libgdal-dev gdal-bin)
 if [ "${VOXFUSE_WITH_PEERS:-0}" = 1 ]; then packages+=(libopen3d-dev); fi
