@@ -17,6 +17,9 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
 else()
   set(VOXFUSE_IS_TOP_LEVEL OFF)
 endif()
+# Shared by default (what every build had when OpenVDB's find module set it); installed programs find the
+# installed libraries through their RUNPATH (cmake/VoxfuseHelpers.cmake).
+option(BUILD_SHARED_LIBS "Build the voxfuse libraries as shared libraries" ON)
 option(VOXFUSE_BUILD_TESTS "Build the GoogleTest suite" ${VOXFUSE_IS_TOP_LEVEL})
 option(VOXFUSE_BUILD_BENCHMARKS "Build the Google Benchmark programs (need Open3D and PCL as peers)" OFF)
 option(VOXFUSE_BUILD_EXAMPLES "Build the example programs" ${VOXFUSE_IS_TOP_LEVEL})

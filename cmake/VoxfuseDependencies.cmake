@@ -8,7 +8,9 @@ voxfuse_add_openvdb_module_path()
 if(VOXFUSE_OPENVDB_ERROR)
   message(FATAL_ERROR "voxfuse: ${VOXFUSE_OPENVDB_ERROR}")
 endif()
+set(_voxfuse_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${_voxfuse_shared_libs})  # FindOpenVDB.cmake sets it ON (for Boost) in our scope
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 
 # PCL (test oracle and benchmark peer only) pulls in Debian's VTK, whose exported targets name MPI::MPI_C:

@@ -1,4 +1,4 @@
-# Installed programs find the installed libraries beside them (shared builds): RUNPATH $ORIGIN/<bin to lib>, and
+# Installed programs find the installed shared libraries: RUNPATH $ORIGIN/<bin to lib>, and
 # libraries $ORIGIN, both relative so the install prefix can move. Folders of dependencies outside the system ones
 # (e.g. an OpenVDB under /opt) stay on the RUNPATH too.
 file(RELATIVE_PATH _voxfuse_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
@@ -14,8 +14,7 @@ function(voxfuse_add_library module)
   add_library(${target} ${ARG_SOURCES})
   add_library(voxfuse::${module} ALIAS ${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${module} OUTPUT_NAME voxfuse_${module}
-    INSTALL_RPATH "${VOXFUSE_LIBRARY_INSTALL_RPATH}"
-    DEFINE_SYMBOL "")  # no <target>_EXPORTS: shared and static builds compile alike (ccache hits across them)
+    INSTALL_RPATH "${VOXFUSE_LIBRARY_INSTALL_RPATH}")
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
