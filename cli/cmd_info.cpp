@@ -12,7 +12,7 @@ namespace {
 
 int Run(const std::vector<std::string>& raw) {
   Args args("voxfuse info MAP.vdb [--json]",
-            {{"json", "print one JSON object instead of text", false}}, raw, 1);
+            {{"json", "print one JSON object instead of text", false, false, ""}}, raw, 1);
   if (args.help()) {
     std::cout << "Prints a map's metadata, bounding box, active voxels and memory.\n\n" << args.HelpText();
     return 0;

@@ -36,10 +36,10 @@ std::string PartsJson(const sim::Scene& scene, const std::string& name, long see
 int Run(const std::vector<std::string>& raw) {
   Args args("voxfuse simulate (engine|room|terrain) [--seed S] [--frames N] --out DIR [--noise M] [--json]",
             {{"seed", "scene and noise seed", true, false, "1"},
-             {"out", "output folder", true},
+             {"out", "output folder", true, false, ""},
              {"frames", "frames to render (engine: a grid of at least this many; room: a loop; terrain: lidar scans)", true, false, "9"},
              {"noise", "depth noise sigma at 1 m, or lidar range noise [m]", true, false, "0.0015"},
-             {"json", "print a JSON summary", false}},
+             {"json", "print a JSON summary", false, false, ""}},
             raw, 1);
   if (args.help()) {
     std::cout << "Renders a built-in scene with its virtual sensor and writes the log with ground-truth poses:\n"
