@@ -9,7 +9,7 @@
 
 namespace voxfuse::internal {
 
-/// CellKey::i of an entry FindOrInsertMany() skips; never a real cell (writers keep |i|, |j| below 2^30).
+/// CellKey::i of an entry FindOrInsertMany() skips; IntegrateCloud() keeps real keys below 2^30 in magnitude.
 inline constexpr std::int32_t kSkipKey = std::numeric_limits<std::int32_t>::min();
 
 /// Where (i, j) lives in the map's index tree: one leaf packs 8 x 64 cells (i fastest in x, j split over y and z),
