@@ -1,10 +1,16 @@
 # Every dependency is a Debian 12 package; scripts/install_deps.sh installs them.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# OpenMP is required: every parallel loop is an OpenMP pragma (voxfuse/core/parallel.hpp).
 find_package(OpenMP REQUIRED)
 find_package(TBB REQUIRED)
-# Debian ships OpenVDB's find module here rather than a config package.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+include(VoxfuseFindOpenVDB)
+voxfuse_add_openvdb_module_path()
+if(VOXFUSE_OPENVDB_ERROR)
+  message(FATAL_ERROR "voxfuse: ${VOXFUSE_OPENVDB_ERROR}")
+endif()
+set(_voxfuse_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${_voxfuse_shared_libs})  # FindOpenVDB.cmake sets it ON (for Boost) in our scope
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 
 # PCL (test oracle and benchmark peer only) pulls in Debian's VTK, whose exported targets name MPI::MPI_C:
