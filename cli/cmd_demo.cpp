@@ -13,6 +13,7 @@
 #include <voxfuse/io/vdb_io.hpp>
 #include <voxfuse/recognition/detect.hpp>
 #include <voxfuse/recognition/part_model.hpp>
+#include <voxfuse/sim/part_scan.hpp>
 #include <voxfuse/sim/sensors.hpp>
 
 #include <algorithm>
@@ -57,19 +58,18 @@ DetectionOutcome DetectFilters(const Volume& volume, const sim::Scene& scene, re
                                int threads) {
   const auto start = std::chrono::steady_clock::now();
   const double voxel = volume.voxel_size_m();
-  recognition::VirtualScanConfig scan;
+  sim::VirtualScanConfig scan;
   scan.camera.noise_sigma_at_1m_m = 0.0;
   scan.camera.num_threads = threads;
-  scan.voxel_m = voxel;
-  scan.view_directions = recognition::ViewDirectionsFromBelow();  // the demo's cameras are below
-  const PointCloud model = recognition::VirtualScan(sim::MakeOilFilterTriplet(), scan);
+  scan.view_directions = sim::ViewDirectionsFromBelow();  // the demo's cameras are below
+  const PointCloud model = recognition::UniformSubsample(sim::VirtualScan(sim::MakeOilFilterTriplet(), scan), voxel);
   recognition::DetectConfig config = recognition::DetectConfigForResolution(voxel, method);
   config.num_threads = threads;
   // A fused TSDF surface against an exact scan: PCL's 0.25 keeps too few true matches for a consistency group
   // (test/recognition/engine_fixture.hpp measures it); 0.6 finds the triplet.
   config.match.max_squared_distance = 0.6f;
   const std::vector<recognition::Instance> instances =
-      recognition::DetectPart(recognition::DetectionScene::FromVolume(volume), model, config);
+      recognition::DetectPart(recognition::DetectionScene::FromVolume(volume), model, config).instances;
   DetectionOutcome out;
   out.instances = instances.size();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

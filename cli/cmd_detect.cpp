@@ -49,10 +49,12 @@ recognition::AxisAlignedBox ParseRoi(const std::string& text) {
 // A mesh file (STL, OBJ, or a PLY with faces) is sampled uniformly; a cloud is used as it is.
 PointCloud LoadModel(const std::string& path, double spacing_m, const NormalEstimationConfig& normals) {
   const std::string ext = Extension(path);
-  if (ext == ".stl" || ext == ".obj") return recognition::SampleMeshSurface(io::ReadMesh(path), {spacing_m});
+  recognition::MeshSamplingConfig sampling;
+  sampling.spacing_m = spacing_m;
+  if (ext == ".stl" || ext == ".obj") return recognition::SampleMeshSurface(io::ReadMesh(path), sampling);
   if (ext == ".ply") {
     const TriangleMesh mesh = io::ReadMesh(path);
-    if (!mesh.triangles.empty()) return recognition::SampleMeshSurface(mesh, {spacing_m});
+    if (!mesh.triangles.empty()) return recognition::SampleMeshSurface(mesh, sampling);
   }
   return recognition::ModelFromCloud(io::ReadPointCloud(path), normals);
 }
@@ -104,8 +106,9 @@ int Run(const std::vector<std::string>& raw) {
   if (max_instances < 0) throw UsageError("--max-instances must not be negative");
 
   const PointCloud model = LoadModel(args.Get("model"), resolution, config.normals);
-  recognition::DetectStats stats;
-  const auto instances = recognition::DetectPart(scene, model, config, &stats);
+  const recognition::DetectResult result = recognition::DetectPart(scene, model, config);
+  const std::vector<recognition::Instance>& instances = result.instances;
+  const recognition::DetectStats& stats = result.stats;
   const size_t shown = std::min(instances.size(), static_cast<size_t>(max_instances));
 
   if (args.Has("json")) {

@@ -61,12 +61,13 @@ void BM_Voxfuse_DetectPart(benchmark::State& state) {
   const PointCloud scene = io::ReadPointCloud(bench::DataPath(kScene));
   const PointCloud model = io::ReadPointCloud(bench::DataPath(kModel));  // normals estimated inside, as PCL
   const auto config = Config(static_cast<int>(state.range(0)));
-  std::vector<vr::Instance> found;
-  vr::DetectStats st;
+  vr::DetectResult result;
   for (auto _ : state) {
-    found = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config, &st);
-    benchmark::DoNotOptimize(found.data());
+    result = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, config);
+    benchmark::DoNotOptimize(result.instances.data());
   }
+  const std::vector<vr::Instance>& found = result.instances;
+  const vr::DetectStats& st = result.stats;
   size_t verified = 0;
   for (const auto& inst : found) verified += inst.verified;
   state.counters["instances"] = static_cast<double>(found.size());

@@ -36,7 +36,9 @@ const Data* GetData() {
     d->scene = voxfuse::io::ReadPointCloud(voxfuse::bench::DataPath(kScene));
     d->scene.normals.clear();
     d->scene.colors.clear();
-    voxfuse::EstimateNormals(d->scene, voxfuse::NormalEstimationConfig{0.01, 0, 0});
+    voxfuse::NormalEstimationConfig normals;
+    normals.radius_m = 0.01;
+    voxfuse::EstimateNormals(d->scene, normals);
     d->keypoints = voxfuse::recognition::Gather(d->scene.points,
                                                 voxfuse::recognition::UniformSampling(d->scene, {kKeypointVoxel}));
     for (size_t i = 0; i < d->scene.size(); ++i) {
@@ -54,7 +56,9 @@ const Data* GetData() {
 void BM_Shot_Voxfuse(benchmark::State& state) {
   const Data* d = GetData();
   if (!d) return state.SkipWithError("dataset missing");
-  const voxfuse::recognition::ShotConfig config{kShotRadius, static_cast<int>(state.range(0))};
+  voxfuse::recognition::ShotConfig config;
+  config.support_radius_m = kShotRadius;
+  config.num_threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
     auto result = voxfuse::recognition::ComputeShot(d->scene, d->keypoints, config);
     benchmark::DoNotOptimize(result.descriptors.data());

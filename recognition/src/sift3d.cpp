@@ -29,8 +29,10 @@ std::vector<double> Signal(const PointCloud& cloud, const Sift3DConfig& config) 
     case Sift3DSignal::kCurvature: {
       PointCloud tmp;
       tmp.points = cloud.points;
-      const NormalEstimationResult r =
-          EstimateNormals(tmp, NormalEstimationConfig{config.signal_radius_m, 0, config.num_threads});
+      NormalEstimationConfig normals;
+      normals.radius_m = config.signal_radius_m;
+      normals.num_threads = config.num_threads;
+      const NormalEstimationResult r = EstimateNormals(tmp, normals);
       for (size_t i = 0; i < n; ++i) f[i] = r.curvature[i];
       break;
     }

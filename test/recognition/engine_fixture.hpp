@@ -7,6 +7,7 @@
 #include <voxfuse/fusion/integrate_depth.hpp>
 #include <voxfuse/recognition/detect.hpp>
 #include <voxfuse/recognition/part_model.hpp>
+#include <voxfuse/sim/part_scan.hpp>
 #include <voxfuse/sim/scene.hpp>
 #include <voxfuse/sim/sensors.hpp>
 
@@ -46,7 +47,7 @@ inline EngineCase FuseEngine(std::uint32_t seed, double voxel_m, int rows = 3, i
 
 /// Directions (part to camera) that see the triplet the way the engine's viewpoint grid does: from below and
 /// around, never from above (the plate's top face and the filters' upper ends are hidden under the block).
-inline std::vector<Eigen::Vector3d> TripletViewDirections() { return recognition::ViewDirectionsFromBelow(); }
+inline std::vector<Eigen::Vector3d> TripletViewDirections() { return sim::ViewDirectionsFromBelow(); }
 
 /// Directions within a cone of `half_angle_deg` about straight down (-z): the engine grid's cameras (z = -0.35 m,
 /// 0.25 m apart, 0.55-0.8 m below the part) see the triplet within ~30 deg of -z.
@@ -62,11 +63,10 @@ inline std::vector<Eigen::Vector3d> TripletConeDirections(double half_angle_deg)
 /// the filters, which the fused scene never sees (measured, uniform keypoints, match 0.5, seed 1: 14
 /// directions put the best instance 0.99 m off; from below, 0.9 mm and 0.03 deg).
 inline PointCloud TripletModel(double voxel_m, const std::vector<Eigen::Vector3d>& dirs = TripletViewDirections()) {
-  recognition::VirtualScanConfig vs;
+  sim::VirtualScanConfig vs;
   vs.camera.noise_sigma_at_1m_m = 0.0;
-  vs.voxel_m = voxel_m;
   vs.view_directions = dirs;
-  return recognition::VirtualScan(sim::MakeOilFilterTriplet(), vs);
+  return recognition::UniformSubsample(sim::VirtualScan(sim::MakeOilFilterTriplet(), vs), voxel_m);
 }
 
 /// The triplet model built the way the scene is: the part alone, rendered (Kinect-like noise) from
@@ -84,7 +84,7 @@ inline PointCloud TripletModelFused(double voxel_m, int threads = 0) {
   dc.num_threads = threads;
   DepthIntegrationConfig ic;
   ic.num_threads = threads;
-  const auto cams = recognition::ViewpointsAround(part.Bounds(), 0.6, dirs);
+  const auto cams = sim::ViewpointsAround(part.Bounds(), 0.6, dirs);
   for (size_t i = 0; i < cams.size(); ++i)
     IntegrateDepth(volume, sim::RenderDepth(part, dc, cams[i], static_cast<std::uint32_t>(i)), dc.camera, cams[i], ic);
   SurfacePointsConfig sp;

@@ -46,30 +46,6 @@ double RotationErrorDeg(const Pose& a, const Pose& b) {
 
 }  // namespace
 
-TEST(DescriptorKdTree, NearestEqualsBruteForce) {
-  std::mt19937 rng(7);
-  const size_t dim = 352;
-  const auto model = RandomDescriptors(600, dim, rng);
-  const auto queries = RandomDescriptors(200, dim, rng);
-  const vr::DescriptorKdTree tree({model.data(), 600, dim});
-  for (size_t q = 0; q < 200; ++q) {
-    size_t best = 0;
-    float best_d2 = std::numeric_limits<float>::infinity();
-    for (size_t i = 0; i < 600; ++i) {
-      float d2 = 0;
-      for (size_t k = 0; k < dim; ++k) {
-        const float diff = model[i * dim + k] - queries[q * dim + k];
-        d2 += diff * diff;
-      }
-      if (d2 < best_d2) best_d2 = d2, best = i;
-    }
-    const auto nn = tree.Nearest(&queries[q * dim]);
-    EXPECT_EQ(nn.index, best) << "query " << q;
-    // Same value up to float summation order (partial sums are accumulated in blocks).
-    EXPECT_NEAR(nn.squared_distance, best_d2, 1e-5f);
-  }
-}
-
 TEST(MatchDescriptors, ThresholdInvalidAndThreadIndependence) {
   std::mt19937 rng(3);
   const size_t dim = 352, n = 300;

@@ -36,7 +36,7 @@ TEST(DetectReal, MilkCartonFoundOnceAndFitsWithinFiveMillimetres) {
   const PointCloud scene = io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk_cartoon_all_small_clorox.pcd"));
   const PointCloud model = vr::ModelFromCloud(io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk.pcd")),
                                               MilkConfig().normals);
-  const auto instances = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, MilkConfig());
+  const auto instances = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, MilkConfig()).instances;
   size_t verified = 0;
   for (const auto& inst : instances) verified += inst.verified;
   EXPECT_EQ(verified, 1u);  // one carton in the scene

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 namespace voxfuse {
 namespace {
@@ -17,7 +18,9 @@ constexpr const char* kMilk = "pcl_object_recognition/milk.pcd";
 
 PointCloud LoadMilkWithNormals() {
   PointCloud cloud = test::LoadPcd(test::DataPath(kMilk).string());
-  EstimateNormals(cloud, NormalEstimationConfig{0.01, 0, 0});
+  NormalEstimationConfig normals;
+  normals.radius_m = 0.01;
+  EstimateNormals(cloud, normals);
   return cloud;
 }
 
@@ -83,8 +86,10 @@ TEST_P(KeypointDetectors, RepeatableUnderRigidMotionAndDeterministic) {
   // Harris and SIFT (pose-independent subsampling) may differ only through rounding at neighbourhood borders.
   const double tol = GetParam() == recognition::KeypointMethod::kUniform ? 0.01 : res;
   const double rep = Repeatability(cloud, ka, moved, kb, T_b_a.inverse(), tol);
-  std::printf("%s: %zu keypoints (%zu after motion), repeatability %.3f within %.4f m (resolution %.4f m)\n",
-              recognition::ToString(GetParam()).c_str(), ka.size(), kb.size(), rep, tol, res);
+  RecordProperty("keypoints", static_cast<int>(ka.size()));
+  RecordProperty("keypoints_after_motion", static_cast<int>(kb.size()));
+  RecordProperty("repeatability", std::to_string(rep));
+  RecordProperty("tolerance_m", std::to_string(tol));
   EXPECT_GE(ka.size(), 20u);
   EXPECT_LT(ka.size(), cloud.size() / 4);  // a detector, not a copy of the cloud
   EXPECT_GE(rep, 0.8);

@@ -11,11 +11,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 namespace voxfuse {
 namespace {
 
 constexpr const char* kMilk = "pcl_object_recognition/milk.pcd";
+
+recognition::ShotConfig ShotWith(double support_radius_m, int threads) {
+  recognition::ShotConfig c;
+  c.support_radius_m = support_radius_m;
+  c.num_threads = threads;
+  return c;
+}
 
 struct Fixture {
   PointCloud cloud;
@@ -26,7 +34,9 @@ struct Fixture {
 Fixture LoadMilk() {
   Fixture f;
   f.cloud = test::LoadPcd(test::DataPath(kMilk).string());
-  EstimateNormals(f.cloud, NormalEstimationConfig{0.01, 0, 0});
+  NormalEstimationConfig normals;
+  normals.radius_m = 0.01;
+  EstimateNormals(f.cloud, normals);
   f.keypoints = recognition::Gather(f.cloud.points, recognition::UniformSampling(f.cloud, {0.01}));
   return f;
 }
@@ -46,7 +56,7 @@ TEST(Shot, MatchesPclShotEstimationOmpOnMilk) {
   const Fixture f = LoadMilk();
   ASSERT_GT(f.keypoints.size(), 100u);
   const double radius = 0.02;  // the tutorial's descr_rad
-  const auto ours = recognition::ComputeShot(f.cloud, f.keypoints, recognition::ShotConfig{radius, 2});
+  const auto ours = recognition::ComputeShot(f.cloud, f.keypoints, ShotWith(radius, 2));
 
   pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> pcl_shot(2);
   pcl_shot.setRadiusSearch(radius);
@@ -73,8 +83,10 @@ TEST(Shot, MatchesPclShotEstimationOmpOnMilk) {
     if ((rf.cast<double>() - ours.lrfs[k]).cwiseAbs().maxCoeff() < 1e-3) ++lrf_agree;
   }
   const double mean = sum / compared;
-  std::printf("SHOT vs PCL on milk.pcd: %d keypoints compared, mean cosine %.6f, min %.6f, LRFs agreeing %d, "
-              "validity mismatches %d\n", compared, mean, min_cos, lrf_agree, valid_mismatch);
+  RecordProperty("keypoints_compared", compared);
+  RecordProperty("mean_cosine", std::to_string(mean));
+  RecordProperty("min_cosine", std::to_string(min_cos));
+  RecordProperty("lrfs_agreeing", lrf_agree);
   EXPECT_EQ(valid_mismatch, 0);
   EXPECT_GT(compared, 100);
   EXPECT_GE(mean, 0.95);  // the bar; float vs double rounding alone would give ~0.9999
@@ -84,7 +96,7 @@ TEST(Shot, MatchesPclShotEstimationOmpOnMilk) {
 TEST(Shot, RotationInvariantAndThreadCountIndependent) {
   VOXFUSE_REQUIRE_DATA(kMilk);
   const Fixture f = LoadMilk();
-  const recognition::ShotConfig config{0.02, 1};
+  const recognition::ShotConfig config = ShotWith(0.02, 1);
   const auto base = recognition::ComputeShot(f.cloud, f.keypoints, config);
 
   Pose T(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
@@ -101,12 +113,13 @@ TEST(Shot, RotationInvariantAndThreadCountIndependent) {
     ++n;
     if ((rotated.lrfs[k] * T.linear() - base.lrfs[k]).cwiseAbs().maxCoeff() < 1e-6) ++frames_equal;
   }
-  std::printf("SHOT rotation invariance: mean cosine %.6f over %d keypoints, %d identical LRFs\n", sum / n, n,
-              frames_equal);
+  RecordProperty("keypoints_compared", n);
+  RecordProperty("mean_cosine", std::to_string(sum / n));
+  RecordProperty("identical_lrfs", frames_equal);
   EXPECT_GT(sum / n, 0.99);  // only rounding differs; a rare tie in the LRF sign vote may flip one frame
   EXPECT_GE(frames_equal, n * 95 / 100);
 
-  const auto two = recognition::ComputeShot(f.cloud, f.keypoints, recognition::ShotConfig{0.02, 2});
+  const auto two = recognition::ComputeShot(f.cloud, f.keypoints, ShotWith(0.02, 2));
   for (size_t k = 0; k < f.keypoints.size(); ++k) {
     ASSERT_EQ(base.valid[k], two.valid[k]);
     if (base.valid[k]) {
@@ -119,7 +132,7 @@ TEST(Shot, SparseSupportIsInvalidAndBadInputThrows) {
   PointCloud cloud;
   cloud.points = {{0, 0, 0}, {0.001, 0, 0}, {0, 0.001, 0}};
   cloud.normals.assign(3, Eigen::Vector3d::UnitZ());
-  const auto r = recognition::ComputeShot(cloud, {{0, 0, 0}, {1, 1, 1}}, recognition::ShotConfig{0.02, 1});
+  const auto r = recognition::ComputeShot(cloud, {{0, 0, 0}, {1, 1, 1}}, ShotWith(0.02, 1));
   EXPECT_EQ(r.num_valid, 0);
   EXPECT_FALSE(r.valid[0]);
   EXPECT_TRUE(std::isnan(r.descriptors[0][0]));

@@ -17,19 +17,37 @@ struct GlobalRegistrationConfig {
   /// Voxel-downsample both clouds first (one centroid per voxel) [m]; 0 = use them as they are. The
   /// keypoints, descriptors and ICP all run on the downsampled clouds.
   double voxel_m = 0.0;
-  NormalEstimationConfig normals{0.01, 0, 0};  ///< PCA normals when a cloud has none [m]
+  NormalEstimationConfig normals;              ///< PCA normals when a cloud has none (radius [m])
   KeypointConfig keypoints;                    ///< same detector on both clouds
   ShotConfig shot;                             ///< support radius [m]
-  MatchConfig match{0.25f, 0};
+  MatchConfig match;  ///< nearest model descriptor per scene descriptor, squared distance below 0.25
   /// Keep only mutual nearest neighbours (the source descriptor's nearest target descriptor is the one whose
   /// nearest source descriptor it is): removes most outliers before RANSAC.
   bool mutual_filter = true;
   /// RANSAC over the largest geometric-consistency groups instead of over all correspondences.
   bool use_grouping = false;
   GroupingConfig grouping;
-  RansacConfig ransac{20000, 0.01, 3, 0.0, 1.0, 0, 0};
+  /// RANSAC over the correspondences: 20000 triples, 1 cm inlier threshold, at least 3 inliers, threads from
+  /// num_threads.
+  RansacConfig ransac = [] {
+    RansacConfig c;
+    c.max_iterations = 20000;
+    c.inlier_threshold_m = 0.01;
+    c.min_inliers = 3;
+    c.min_sample_distance_m = 0.0;
+    c.early_stop_inlier_ratio = 1.0;
+    c.seed = 0;
+    c.num_threads = 0;
+    return c;
+  }();
   /// ICP after RANSAC; its correspondence distance should cover the RANSAC error (a few inlier thresholds).
-  IcpConfig icp{0.05, 0.01, 50};
+  IcpConfig icp = [] {
+    IcpConfig c;
+    c.max_correspondence_distance_m = 0.05;
+    c.final_correspondence_distance_m = 0.01;
+    c.max_iterations = 50;
+    return c;
+  }();
   bool refine = true;   ///< false: return the RANSAC pose (score = RANSAC inlier RMSE)
   int num_threads = 0;  ///< 0 = OpenMP default, passed to every stage; results do not depend on it
 };
@@ -47,8 +65,8 @@ RegistrationResult GlobalRegistration(const PointCloud& source, const PointCloud
 namespace voxfuse::recognition {
 
 /// Settings scaled to a working resolution r [m] (the downsampling voxel): normals over 2.5 r, uniform keypoints
-/// every 2.5 r, SHOT support 12 r, RANSAC inlier threshold 2 r, ICP from 5 r down to r. The same ratios as the
-/// tuned bunny (r = 2 mm) and 3DMatch kitchen (r = 2.5 cm) settings in test/recognition.
+/// every 2.5 r, SHOT support 12 r, RANSAC inlier threshold 2 r, ICP from 5 r down to r.
+/// @throw voxfuse::Error when resolution_m is not positive.
 GlobalRegistrationConfig GlobalRegistrationConfigForResolution(double resolution_m);
 
 }  // namespace voxfuse::recognition

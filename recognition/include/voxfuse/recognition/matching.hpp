@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cstddef>
-#include <memory>
 #include <vector>
 
 namespace voxfuse::recognition {
@@ -16,32 +15,6 @@ struct DescriptorView {
   size_t dim = 0;
 
   const float* Row(size_t i) const { return data + i * dim; }
-};
-
-/// Exact nearest-neighbour search over high-dimensional float descriptors: a k-d tree split at the median
-/// of the widest dimension, searched with the incremental bounds distance of Arya & Mount, so the answer
-/// equals brute force (ties broken by the lower index). Immutable after construction; Nearest() is
-/// thread-safe. Copies the descriptors it is built from.
-class DescriptorKdTree {
- public:
-  /// @throw voxfuse::Error when dim is 0 or data is null while count > 0.
-  explicit DescriptorKdTree(const DescriptorView& descriptors, size_t leaf_size = 12);
-  ~DescriptorKdTree();
-  DescriptorKdTree(DescriptorKdTree&&) noexcept;
-  DescriptorKdTree& operator=(DescriptorKdTree&&) noexcept;
-
-  struct Neighbour {
-    size_t index = 0;                  ///< row in the descriptors the tree was built from
-    float squared_distance = 0.0f;     ///< squared Euclidean distance; +inf when the tree is empty
-  };
-  /// Nearest valid descriptor to `query` (dim floats). Returns squared_distance = +inf for an empty tree.
-  Neighbour Nearest(const float* query) const;
-  size_t size() const;
-  size_t dim() const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
 };
 
 /// One model keypoint matched to one scene keypoint.
@@ -63,8 +36,8 @@ struct MatchConfig {
 };
 
 /// For every valid scene descriptor, its nearest model descriptor (exact: blocked exhaustive search with the
-/// dot products from a matrix product and an exact re-score of the near-minimal candidates; the same answer
-/// as DescriptorKdTree, which prunes poorly in 352 dimensions); kept when closer than the threshold.
+/// dot products from a matrix product and an exact re-score of the near-minimal candidates, so the answer
+/// equals brute force, ties to the lower model index); kept when closer than the threshold.
 /// Result ordered by scene index, deterministic for any thread count.
 /// @throw voxfuse::Error when the two views have different dimensions.
 std::vector<Correspondence> MatchDescriptors(const DescriptorView& model, const DescriptorView& scene,

@@ -6,7 +6,7 @@
 // [voxels]), EVAL_SHOT_VOX (SHOT support [voxels]), EVAL_MATCH_D2 (squared descriptor distance), EVAL_HYPS
 // (refined hypotheses), EVAL_ISS_NMS_VOX, EVAL_ISS_SAL_VOX, EVAL_ISS_GAMMA, EVAL_SIFT_SCALE_VOX,
 // EVAL_SIFT_CONTRAST, EVAL_SIFT_OCTAVES, EVAL_HARRIS_NMS_VOX (detector settings), EVAL_MODEL=fused.
-#include "../../test/recognition/engine_fixture.hpp"
+#include "engine_fixture.hpp"  // test/recognition: the fused engines and the triplet model
 
 #include <chrono>
 #include <cstdio>
@@ -77,8 +77,9 @@ int main(int argc, char** argv) {
     double sum_t = 0, max_t = 0, sum_r = 0, max_r = 0, sum_time = 0;
     for (int s = 0; s < num_seeds; ++s) {
       const auto t0 = std::chrono::steady_clock::now();
-      vr::DetectStats st;
-      const auto inst = vr::DetectPart(vr::DetectionScene::FromVolume(*engines[s].volume), model, config, &st);
+      const vr::DetectResult result = vr::DetectPart(vr::DetectionScene::FromVolume(*engines[s].volume), model, config);
+      const std::vector<vr::Instance>& inst = result.instances;
+      const vr::DetectStats& st = result.stats;
       const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       sum_time += sec;
       test::PoseError e{1e9, 180.0};

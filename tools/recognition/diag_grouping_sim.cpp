@@ -2,7 +2,7 @@
 // model keypoint lies within 2 voxels of the scene keypoint), how they spread over the consistency groups
 // (EVAL_GROUPING=greedy for PCL's greedy grouping), how many of their pairs agree, and their descriptor ranks.
 //   diag_grouping_sim [seeds=4,9] [voxel_m=0.005] [detector=sift]
-#include "../../test/recognition/engine_fixture.hpp"
+#include "engine_fixture.hpp"  // test/recognition: the fused engines and the triplet model
 
 #include <voxfuse/core/kdtree.hpp>
 

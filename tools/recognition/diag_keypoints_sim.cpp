@@ -3,7 +3,7 @@
 // `repeat_radius` = 2 voxels), and the descriptor match inlier ratio (correspondences whose scene keypoint lies
 // within 2 voxels of the truly placed model keypoint), also among the part's scene keypoints only.
 //   diag_keypoints_sim [seed=1] [voxel_m=0.005] [detectors=uniform,iss,harris,sift] [model=scan|fused]
-#include "../../test/recognition/engine_fixture.hpp"
+#include "engine_fixture.hpp"  // test/recognition: the fused engines and the triplet model
 
 #include <voxfuse/core/kdtree.hpp>
 
