@@ -102,8 +102,8 @@ int Run(const std::vector<std::string>& raw) {
              {"noise", "depth noise sigma at 1 m [m] (grows with depth squared)", true, false, "0.0015"},
              {"threads", "threads (0 = all cores)", true, false, "0"},
              {"keypoints", "keypoint detector for finding the filters: uniform | iss | harris | sift", true, false, "uniform"},
-             {"no-detect", "skip finding the oil filters", false},
-             {"json", "print the summary as one JSON object", false}},
+             {"no-detect", "skip finding the oil filters", false, false, ""},
+             {"json", "print the summary as one JSON object", false, false, ""}},
             raw);
   if (args.help()) {
     std::cout << "Simulates the engine scene from a viewpoint grid below it, fuses the depth frames into a TSDF,\n"
