@@ -9,6 +9,7 @@
 #include <voxfuse/io/trajectory_io.hpp>
 #include <voxfuse/io/vdb_io.hpp>
 #include <voxfuse/recognition/global_registration.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/icp.hpp>
 #include <voxfuse/registration/register_to_sdf.hpp>
 
@@ -28,7 +29,10 @@ Volume TargetVolume(const std::filesystem::path& file, double voxel, double trun
   if (target.empty()) throw Error(file.string() + ": target cloud has no points");
   const Pose T_world_sensor = target.T_cloud_sensor.value_or(Pose::Identity());
   const PointCloud points_sensor = Transformed(target, T_world_sensor.inverse());
-  Volume volume(VolumeConfig{voxel, trunc, "m"});
+  VolumeConfig vc;
+  vc.voxel_size_m = voxel;
+  vc.truncation_m = trunc;
+  Volume volume(vc);
   ScanIntegrationConfig sc;
   sc.min_range_m = 0.0;
   sc.max_range_m = 1e6;
@@ -40,8 +44,8 @@ Volume TargetVolume(const std::filesystem::path& file, double voxel, double trun
 int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
-      "                 [--resolution M] [--seed S] [--final-dist M] [--source-voxel M] [--min-range M] [--voxel M --trunc M]\n"
-      "                 [--threads N] [--json]",
+      "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] [--min-range M]\n"
+      "                 [--voxel M --trunc M] [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
@@ -50,9 +54,12 @@ int Run(const std::vector<std::string>& raw) {
        {"resolution", "global: working resolution [m]; radii scale with it (bunny 0.002, rooms 0.025)", true, false,
         "0.01"},
        {"seed", "global: RANSAC seed", true, false, "0"},
-       {"max-dist", "ICP: first correspondence distance [m]", true, false, "0.5"},
-       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = max-dist)", true, false,
-        "0.05"},
+       {"max-dist", "ICP: first correspondence distance [m] (0 = derive: min(extent / 10, 32 x point spacing))",
+        true, false, "0"},
+       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = derive: 2 x point "
+        "spacing)", true, false, "0"},
+       {"normal-radius", "plane: PCA neighbours within this [m] (0 = 4 x the first correspondence distance)", true,
+        false, "0"},
        {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
        {"min-range", "ICP: ignore points closer than this to each cloud's sensor [m] (lidar ego returns; 0 = off)",
         true, false, "0"},
@@ -69,9 +76,9 @@ int Run(const std::vector<std::string>& raw) {
                  "  sdf:   point-to-SDF against a TSDF: a .vdb target is used as is; a cloud target is first fused\n"
                  "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
                  "         volume of --voxel / --trunc.\n"
-                 "Suggested settings: Stanford bunny scans --max-dist 0.02 --final-dist 0.001;\n"
-                 "outdoor lidar --max-dist 1 --final-dist 0.05 --source-voxel 0.05 (--min-range 1.5 drops the vehicle's own\n"
-                 "returns).\n\n"
+                 "ICP distances left at 0 are derived from the clouds (point spacing = median nearest-neighbour\n"
+                 "distance on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). For vehicle\n"
+                 "lidar scans --min-range 1.5 drops the vehicle's own returns.\n\n"
               << args.HelpText();
     return 0;
   }
@@ -86,6 +93,8 @@ int Run(const std::vector<std::string>& raw) {
 
   const auto start = std::chrono::steady_clock::now();
   RegistrationResult result;
+  JsonObject derived;  // ICP: the scale measures and the settings derived from them
+  bool has_derived = false;
   if (method == "global") {
     const PointCloud target = io::ReadPointCloud(args.Get("target"));
     recognition::GlobalRegistrationConfig c =
@@ -106,18 +115,33 @@ int Run(const std::vector<std::string>& raw) {
     result = RegisterToSdf(volume, source.points, T_init, c);
   } else {
     const PointCloud target = io::ReadPointCloud(args.Get("target"));
-    IcpConfig c;
-    c.max_correspondence_distance_m = args.GetPositive("max-dist");
+    IcpPointToPlaneConfig c;
+    c.max_correspondence_distance_m = args.GetDouble("max-dist");
+    if (!(c.max_correspondence_distance_m >= 0) || !std::isfinite(c.max_correspondence_distance_m))
+      throw UsageError("--max-dist must be >= 0");
     c.final_correspondence_distance_m = args.GetDouble("final-dist");
-    if (c.final_correspondence_distance_m < 0 || c.final_correspondence_distance_m > c.max_correspondence_distance_m)
+    if (!(c.final_correspondence_distance_m >= 0) || !std::isfinite(c.final_correspondence_distance_m) ||
+        (c.max_correspondence_distance_m > 0 && c.final_correspondence_distance_m > c.max_correspondence_distance_m))
       throw UsageError("--final-dist must be in [0, --max-dist]");
+    c.normal_radius_m = args.GetDouble("normal-radius");
+    if (!(c.normal_radius_m >= 0) || !std::isfinite(c.normal_radius_m)) throw UsageError("--normal-radius must be >= 0");
     c.source_voxel_m = args.GetDouble("source-voxel");
-    if (c.source_voxel_m < 0) throw UsageError("--source-voxel must be >= 0");
+    if (!(c.source_voxel_m >= 0) || !std::isfinite(c.source_voxel_m)) throw UsageError("--source-voxel must be >= 0");
     c.min_range_m = args.GetDouble("min-range");
     if (!(c.min_range_m >= 0) || !std::isfinite(c.min_range_m)) throw UsageError("--min-range must be >= 0");
     c.max_iterations = static_cast<int>(iterations);
     c.num_threads = static_cast<int>(threads);
-    result = method == "plane" ? IcpPointToPlane(source, target, T_init, c) : IcpPointToPoint(source, target, T_init, c);
+    // Derive here (on the clouds ICP will see) so that the values used can be printed; ICP keeps set fields.
+    const PointCloud src = c.min_range_m > 0 ? CropNearSensor(source, c.min_range_m) : source;
+    const PointCloud tgt = c.min_range_m > 0 ? CropNearSensor(target, c.min_range_m) : target;
+    const IcpDerivedDefaults d =
+        method == "plane" ? DeriveIcpDefaults(src, tgt, c) : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
+    derived.Add("point_spacing_m", d.point_spacing_m).Add("extent_m", d.extent_m);
+    for (const auto& [name, value] : d.filled) derived.Add(name, value);
+    c.min_range_m = 0.0;  // already applied
+    has_derived = true;
+    result = method == "plane" ? IcpPointToPlane(src, tgt, T_init, c)
+                               : IcpPointToPoint(src, tgt, T_init, static_cast<const IcpPointToPointConfig&>(c));
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -132,12 +156,14 @@ int Run(const std::vector<std::string>& raw) {
         .Add("rmse", result.rmse)
         .Add("source_points", source.size())
         .Add("seconds", seconds);
+    if (has_derived) json.Add("derived", derived);
     std::cout << json.str() << "\n";
   } else {
     std::cout << std::setprecision(9) << "T_target_source:\n" << result.T_target_source.matrix() << "\n"
               << std::setprecision(6) << "method " << method << ", " << result.iterations << " iterations, "
               << (result.converged ? "converged" : "NOT converged") << ", " << result.points_used
               << " points used, score " << result.score << " m, rmse " << result.rmse << " m, " << seconds << " s\n";
+    if (has_derived) std::cout << "derived: " << derived.str() << "\n";
   }
   return 0;
 }

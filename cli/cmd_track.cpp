@@ -106,7 +106,10 @@ int Run(const std::vector<std::string>& raw) {
   size_t count = timestamps.size();
   if (frames_limit > 0) count = std::min(count, static_cast<size_t>(frames_limit));
 
-  Volume volume(VolumeConfig{voxel, trunc, "m"});
+  VolumeConfig vc;
+  vc.voxel_size_m = voxel;
+  vc.truncation_m = trunc;
+  Volume volume(vc);
   FrameToModelTracker tracker(volume, tc, ground_truth.front().value_or(Pose::Identity()));
   io::Trajectory trajectory;
   std::vector<Pose> est_with_gt, gt;

@@ -151,8 +151,8 @@ struct LidarFixture {
 };
 
 /// The lidar settings `voxfuse register --method plane` is documented with (registration/README.md).
-IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
-  IcpConfig c;
+IcpPointToPlaneConfig LidarIcpConfig(PlaneObjective objective, int threads) {
+  IcpPointToPlaneConfig c;
   c.max_correspondence_distance_m = 1.0;
   c.final_correspondence_distance_m = 0.25;
   c.plane_objective = objective;
@@ -166,8 +166,8 @@ IcpConfig LidarIcpConfig(PlaneObjective objective, int threads) {
 
 /// GICP's own problem for comparison of answers: plane-to-plane, one stage at PCL's 1.0 m correspondence distance,
 /// plain least squares, 20-neighbour covariances (the ego crop and stopping rule as above).
-IcpConfig GicpLikeConfig(int threads) {
-  IcpConfig c = LidarIcpConfig(PlaneObjective::kPlaneToPlane, threads);
+IcpPointToPlaneConfig GicpLikeConfig(int threads) {
+  IcpPointToPlaneConfig c = LidarIcpConfig(PlaneObjective::kPlaneToPlane, threads);
   c.final_correspondence_distance_m = c.max_correspondence_distance_m;
   c.kernel = RobustKernel{RobustKernelType::kNone, 0.0};
   c.normal_k_neighbors = 20;
@@ -180,7 +180,7 @@ void BM_VoxfuseIcp(benchmark::State& state) {
   if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
   const LidarInputs& in = f.inputs[state.range(1)];
   const int threads = static_cast<int>(state.range(0));
-  const IcpConfig c = kGicpLike ? GicpLikeConfig(threads) : LidarIcpConfig(kObjective, threads);
+  const IcpPointToPlaneConfig c = kGicpLike ? GicpLikeConfig(threads) : LidarIcpConfig(kObjective, threads);
   RegistrationResult r;
   for (auto _ : state) r = IcpPointToPlane(in.source, in.target, Pose::Identity(), c);
   state.counters["iterations"] = r.iterations;

@@ -34,27 +34,26 @@ struct Moments {
   }
 };
 
-/// Normal (smallest-eigenvalue eigenvector, oriented to vp) and surface variation from a point's moments;
-/// false when fewer than 3 neighbours or the solver fails.
-bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::Vector3d& vp, Eigen::Vector3d& normal,
-                       float& curvature) {
-  if (m.count < 3) return false;
-  // Covariance about the neighbourhood mean (offsets are taken from p for numerical accuracy far from the origin).
+/// Covariance about the neighbourhood mean from a point's moments (offsets are taken from the point itself for
+/// numerical accuracy far from the origin); NaN with fewer than 3 neighbours.
+Eigen::Matrix3d CovarianceOf(const Moments& m) {
+  if (m.count < 3) return Eigen::Matrix3d::Constant(kNaN);
   const double inv = 1.0 / static_cast<double>(m.count);
   const Eigen::Vector3d mean = Eigen::Vector3d(m.x, m.y, m.z) * inv;
   Eigen::Matrix3d sum_sq;
   sum_sq << m.xx, m.xy, m.xz, m.xy, m.yy, m.yz, m.xz, m.yz, m.zz;
-  const Eigen::Matrix3d cov = sum_sq * inv - mean * mean.transpose();
-  // Closed-form 3x3 eigen-decomposition (as PCL's eigen33): several times cheaper than the iterative solver
-  // and as accurate for the smallest eigenvector of a surface patch.
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
-  solver.computeDirect(cov);
-  const Eigen::Vector3d evals = solver.eigenvalues().cwiseMax(0.0);  // ascending
-  normal = solver.eigenvectors().col(0);
-  if (!normal.allFinite()) return false;
+  return sum_sq * inv - mean * mean.transpose();
+}
+
+/// Normal (oriented to vp) and surface variation from a point's moments; false when PCA fails.
+bool NormalFromMoments(const Moments& m, const Eigen::Vector3d& p, const Eigen::Vector3d& vp, Eigen::Vector3d& normal,
+                       float& curvature) {
+  const LocalPca pca = PcaOfCovariance(CovarianceOf(m));
+  if (!pca.valid()) return false;
+  normal = pca.normal;
   if (normal.dot(vp - p) < 0.0) normal = -normal;
-  const double trace = evals.sum();
-  curvature = trace > 0.0 ? static_cast<float>(evals[0] / trace) : 0.0f;
+  const double trace = pca.eigenvalues.sum();
+  curvature = trace > 0.0 ? static_cast<float>(pca.eigenvalues[0] / trace) : 0.0f;
   return true;
 }
 
@@ -166,6 +165,29 @@ Eigen::Vector3d ViewpointOf(const PointCloud& cloud, const std::optional<Eigen::
 }
 
 }  // namespace
+
+LocalPca PcaOfCovariance(const Eigen::Matrix3d& covariance) {
+  LocalPca out{Eigen::Vector3d::Constant(kNaN), Eigen::Matrix3d::Constant(kNaN), Eigen::Vector3d::Constant(kNaN),
+               Eigen::Matrix3d::Constant(kNaN)};
+  if (!covariance.allFinite()) return out;
+  // Closed form: several times cheaper than the iterative solver and as accurate for a surface patch's normal.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(covariance);
+  const Eigen::Matrix3d axes = solver.eigenvectors();
+  if (!axes.col(0).allFinite()) return out;
+  out.normal = axes.col(0);
+  out.covariance = covariance;
+  out.eigenvalues = solver.eigenvalues().cwiseMax(0.0);
+  out.axes = axes;
+  return out;
+}
+
+LocalPca PcaOfNeighbours(const std::vector<Eigen::Vector3d>& points, const std::vector<int>& indices,
+                         const Eigen::Vector3d& centre) {
+  Moments m;
+  for (int j : indices) m.Add(points[static_cast<size_t>(j)] - centre);
+  return PcaOfCovariance(CovarianceOf(m));
+}
 
 void OrientNormalsTowards(PointCloud& cloud, const Eigen::Vector3d& viewpoint) {
   for (size_t i = 0; i < cloud.normals.size() && i < cloud.points.size(); ++i) {

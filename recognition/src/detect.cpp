@@ -295,13 +295,13 @@ std::vector<Instance> DetectPart(const DetectionScene& scene, const PointCloud& 
   const IcpConfig icp_cfg = WithThreads(config.icp_refinement, threads);
   std::vector<Eigen::Vector3d> icp_source;
   if (!scene.volume && config.refine) {
-    std::vector<Eigen::Vector3d> down = icp_cfg.source_voxel_m > 0.0
-                                            ? VoxelDownsample(model_cloud, icp_cfg.source_voxel_m).points
+    std::vector<Eigen::Vector3d> down = config.icp_model_voxel_m > 0.0
+                                            ? VoxelDownsample(model_cloud, config.icp_model_voxel_m).points
                                             : model_cloud.points;
     const size_t cap = config.max_refinement_points;
     // Over the cap: a coarser voxel grid, enlarged until at most `cap` points remain (spatially even, unlike a
     // stride through the grid order).
-    double voxel = icp_cfg.source_voxel_m > 0.0 ? icp_cfg.source_voxel_m : 0.0;
+    double voxel = config.icp_model_voxel_m > 0.0 ? config.icp_model_voxel_m : 0.0;
     if (cap > 0 && down.size() > cap && voxel <= 0.0) {
       Eigen::AlignedBox3d box;
       for (const auto& p : model_cloud.points) box.extend(p);

@@ -102,7 +102,7 @@ RegistrationResult GlobalRegistration(const PointCloud& source_in, const PointCl
   result.rmse = best.inlier_rmse_m;
   result.converged = true;
   if (!config.refine) return result;
-  IcpConfig ic = config.icp;
+  IcpPointToPlaneConfig ic = config.icp;
   ic.num_threads = threads;
   RegistrationResult icp = IcpPointToPlane(source, target, best.T_scene_model, ic);
   if (icp.points_used == 0) return result;

@@ -1,18 +1,10 @@
 #include <voxfuse/registration/cloud_prep.hpp>
-#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
-#include <voxfuse/core/kdtree.hpp>
-
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
 #include <tuple>
-
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace voxfuse {
 
@@ -69,48 +61,6 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
     a = b;
   }
   return out;
-}
-
-Eigen::Vector3d PcaNormal(const KdTree& tree, const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& p,
-                          int k, double radius_m) {
-  std::vector<int> neighbours;
-  std::vector<double> sq_dists;
-  tree.Knn(p, k, radius_m, neighbours, sq_dists);
-  if (neighbours.size() < 3) return Eigen::Vector3d::Zero();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (int j : neighbours) mean += points[static_cast<size_t>(j)];
-  mean /= static_cast<double>(neighbours.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (int j : neighbours) {
-    const Eigen::Vector3d d = points[static_cast<size_t>(j)] - mean;
-    cov.noalias() += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(cov);
-  const Eigen::Vector3d n = eig.eigenvectors().col(0);
-  if (!n.allFinite() || n.norm() < 0.5) return Eigen::Vector3d::Zero();
-  return n.normalized();
-}
-
-std::vector<Eigen::Vector3d> EstimateRegistrationNormals(const PointCloud& cloud,
-                                                         const RegistrationNormalsConfig& config) {
-  Require(config.k_neighbors >= 3, "RegistrationNormalsConfig.k_neighbors must be at least 3");
-  const KdTree tree(cloud.points);
-  const Eigen::Vector3d viewpoint =
-      cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> normals(cloud.size(), Eigen::Vector3d::Zero());
-#ifdef _OPENMP
-  const int threads = ThreadCount(config.num_threads);
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
-#endif
-  for (long i = 0; i < static_cast<long>(cloud.size()); ++i) {
-    const Eigen::Vector3d& p = cloud.points[static_cast<size_t>(i)];
-    Eigen::Vector3d n = PcaNormal(tree, cloud.points, p, config.k_neighbors, config.max_radius_m);
-    if (n.squaredNorm() == 0.0) continue;
-    if (n.dot(viewpoint - p) < 0.0) n = -n;
-    normals[static_cast<size_t>(i)] = n;
-  }
-  return normals;
 }
 
 }  // namespace voxfuse

@@ -1,8 +1,8 @@
 #include <voxfuse/registration/icp.hpp>
-#include <voxfuse/core/parallel.hpp>
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/kdtree.hpp>
+#include <voxfuse/core/parallel.hpp>
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 
@@ -11,49 +11,128 @@
 #include <algorithm>
 #include <cmath>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace voxfuse {
 
 namespace {
 
-void Validate(const IcpConfig& c) {
-  Require(c.max_correspondence_distance_m > 0.0 && std::isfinite(c.max_correspondence_distance_m),
-          "IcpConfig.max_correspondence_distance_m must be positive");
-  Require(c.final_correspondence_distance_m >= 0.0 &&
-              c.final_correspondence_distance_m <= c.max_correspondence_distance_m,
-          "IcpConfig.final_correspondence_distance_m must be in [0, max_correspondence_distance_m]");
+/// The stage fields; with `set`, both distances must be given (> 0), else 0 (derive) is accepted too.
+void Validate(const IcpConfig& c, bool set) {
+  const double max = c.max_correspondence_distance_m, final = c.final_correspondence_distance_m;
+  Require(std::isfinite(max) && (set ? max > 0.0 : max >= 0.0),
+          set ? "IcpConfig.max_correspondence_distance_m must be positive" :
+                "IcpConfig.max_correspondence_distance_m must be positive (or 0 = derive)");
+  Require(std::isfinite(final) && (set ? final > 0.0 : final >= 0.0),
+          set ? "IcpConfig.final_correspondence_distance_m must be positive" :
+                "IcpConfig.final_correspondence_distance_m must be positive (or 0 = derive)");
+  Require(max == 0.0 || final <= max,
+          "IcpConfig.final_correspondence_distance_m must be <= max_correspondence_distance_m");
   Require(c.max_iterations > 0, "IcpConfig.max_iterations must be positive");
   Require(c.kernel.scale_m >= 0.0, "IcpConfig.kernel.scale_m must not be negative");
-  Require(c.source_voxel_m >= 0.0, "IcpConfig.source_voxel_m must not be negative");
-  Require(c.min_range_m >= 0.0 && std::isfinite(c.min_range_m), "IcpConfig.min_range_m must be >= 0 and finite");
-  Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
   Require(c.coarse_stride_per_relax > 0.0, "IcpConfig.coarse_stride_per_relax must be positive");
+  Require(c.translation_eps_m > 0.0 && c.rotation_eps_rad > 0.0, "IcpConfig: translation_eps_m and rotation_eps_rad must be positive");
+}
+
+void Validate(const IcpPointToPointConfig& c) {
+  Validate(static_cast<const IcpConfig&>(c), false);
+  Require(c.source_voxel_m >= 0.0 && std::isfinite(c.source_voxel_m), "IcpConfig.source_voxel_m must be >= 0");
+  Require(c.min_range_m >= 0.0 && std::isfinite(c.min_range_m), "IcpConfig.min_range_m must be >= 0 and finite");
+}
+
+void Validate(const IcpPointToPlaneConfig& c) {
+  Validate(static_cast<const IcpPointToPointConfig&>(c));
+  Require(c.normal_k_neighbors >= 3, "IcpConfig.normal_k_neighbors must be at least 3");
+  Require(c.normal_radius_m >= 0.0 && std::isfinite(c.normal_radius_m), "IcpConfig.normal_radius_m must be >= 0");
   Require(c.plane_epsilon > 0.0 && c.plane_epsilon <= 1.0, "IcpConfig.plane_epsilon must be in (0, 1]");
 }
+
+/// Finite points of a cloud, evenly sampled down to at most `limit`.
+std::vector<Eigen::Vector3d> FiniteSample(const PointCloud& cloud, size_t limit, std::vector<Eigen::Vector3d>& all) {
+  all.clear();
+  for (const Eigen::Vector3d& p : cloud.points)
+    if (p.allFinite()) all.push_back(p);
+  std::vector<Eigen::Vector3d> sample;
+  const size_t step = std::max<size_t>(1, (all.size() + limit - 1) / limit);
+  for (size_t i = 0; i < all.size(); i += step) sample.push_back(all[i]);
+  return sample;
+}
+
+/// Median nearest-neighbour distance over a sample of the cloud and the bounding-box diagonal; false with fewer
+/// than 2 finite points.
+bool MeasureScale(const PointCloud& cloud, double& spacing, double& extent) {
+  std::vector<Eigen::Vector3d> all;
+  const std::vector<Eigen::Vector3d> sample = FiniteSample(cloud, 2000, all);
+  if (all.size() < 2) return false;
+  Eigen::Vector3d lo = all[0], hi = all[0];
+  for (const Eigen::Vector3d& p : all) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  extent = (hi - lo).norm();
+  const KdTree tree(all);
+  std::vector<double> nn;
+  std::vector<int> idx;
+  std::vector<double> sq;
+  for (const Eigen::Vector3d& p : sample) {
+    tree.Knn(p, 2, idx, sq);  // the point itself and its nearest other point (duplicates count as 0)
+    if (sq.size() == 2) nn.push_back(std::sqrt(sq[1]));
+  }
+  if (nn.empty()) return false;
+  std::nth_element(nn.begin(), nn.begin() + nn.size() / 2, nn.end());
+  spacing = nn[nn.size() / 2];
+  return true;
+}
+
+}  // namespace
+
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPointConfig& config) {
+  IcpDerivedDefaults d;
+  if (config.max_correspondence_distance_m > 0.0 && config.final_correspondence_distance_m > 0.0) return d;
+  double s_spacing = 0, s_extent = 0, t_spacing = 0, t_extent = 0;
+  if (!MeasureScale(source, s_spacing, s_extent) || !MeasureScale(target, t_spacing, t_extent)) return d;
+  d.point_spacing_m = std::max(s_spacing, t_spacing);
+  d.extent_m = std::min(s_extent, t_extent);
+  // A cloud of duplicates has spacing 0: fall back to a thousandth of the extent so the distances stay positive.
+  const double s = d.point_spacing_m > 0.0 ? d.point_spacing_m : 1e-3 * std::max(d.extent_m, 1e-6);
+  const bool max_unset = config.max_correspondence_distance_m <= 0.0;
+  if (config.final_correspondence_distance_m <= 0.0) {
+    double final = 2.0 * s;
+    if (!max_unset) final = std::min(final, config.max_correspondence_distance_m);
+    config.final_correspondence_distance_m = final;
+    d.filled.push_back({"final_correspondence_distance_m", final});
+  }
+  if (max_unset) {
+    const double final = config.final_correspondence_distance_m;
+    const double max = std::max(final, std::min(0.1 * d.extent_m, 32.0 * s));
+    config.max_correspondence_distance_m = max;
+    d.filled.push_back({"max_correspondence_distance_m", max});
+  }
+  return d;
+}
+
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPlaneConfig& config) {
+  IcpDerivedDefaults d = DeriveIcpDefaults(source, target, static_cast<IcpPointToPointConfig&>(config));
+  if (config.normal_radius_m <= 0.0 && config.max_correspondence_distance_m > 0.0) {
+    config.normal_radius_m = 4.0 * config.max_correspondence_distance_m;
+    d.filled.push_back({"normal_radius_m", config.normal_radius_m});
+  }
+  return d;
+}
+
+namespace {
 
 /// Target local planes (normal + GICP covariance) computed on first use: each is a deterministic function of the
 /// target point's neighbourhood, so computing only the matched ones gives the same result as computing all.
 class LazyPlanes {
  public:
-  LazyPlanes(const PointCloud& target, const KdTree& tree, const IcpConfig& config)
+  LazyPlanes(const PointCloud& target, const KdTree& tree, const IcpPointToPlaneConfig& config)
       : target_(target), tree_(tree), config_(config) {
     planes_.resize(target.size());
     done_.assign(target.size(), 0);
     if (target.HasNormals()) {  // given normals: the plane covariance follows from them, nothing to compute
-      for (size_t j = 0; j < target.size(); ++j) planes_[j] = FromNormal(target.normals[j], config.plane_epsilon);
+      for (size_t j = 0; j < target.size(); ++j)
+        planes_[j] = detail::PlaneFromNormal(target.normals[j], config.plane_epsilon);
       done_.assign(target.size(), 1);
     }
-  }
-  static detail::LocalPlane FromNormal(const Eigen::Vector3d& n, double eps) {
-    detail::LocalPlane lp;
-    if (!(n.squaredNorm() >= 0.5)) return lp;  // zero or NaN: no plane
-    lp.normal = n.normalized();
-    lp.cov = Eigen::Matrix3d::Identity() - (1.0 - eps) * lp.normal * lp.normal.transpose();
-    lp.valid = true;
-    return lp;
   }
   /// Makes sure every matched index has its plane (in parallel, each computed once).
   void Prepare(const std::vector<int>& matches) {
@@ -64,19 +143,15 @@ class LazyPlanes {
         todo_.push_back(j);
       }
     if (todo_.empty()) return;
-    const double radius = 4.0 * config_.max_correspondence_distance_m;
+    const double radius = config_.normal_radius_m;
     const Eigen::Vector3d viewpoint = target_.T_cloud_sensor ? Eigen::Vector3d(target_.T_cloud_sensor->translation())
                                                              : Eigen::Vector3d::Zero();
-#ifdef _OPENMP
     const int threads = ThreadCount(config_.num_threads);
 #pragma omp parallel num_threads(threads) if (threads > 1 && todo_.size() > 256)
-#endif
     {
       std::vector<int> indices;
       std::vector<double> sq_dists;
-#ifdef _OPENMP
 #pragma omp for schedule(dynamic, 128)
-#endif
       for (long t = 0; t < static_cast<long>(todo_.size()); ++t) {
         const size_t j = static_cast<size_t>(todo_[static_cast<size_t>(t)]);
         const Eigen::Vector3d& p = target_.points[j];
@@ -92,7 +167,7 @@ class LazyPlanes {
  private:
   const PointCloud& target_;
   const KdTree& tree_;
-  const IcpConfig& config_;
+  const IcpPointToPlaneConfig& config_;
   std::vector<detail::LocalPlane> planes_;
   std::vector<char> done_;
   std::vector<int> todo_;
@@ -104,23 +179,23 @@ struct SourcePoints {
   std::vector<detail::LocalPlane> planes;  ///< empty unless needed
 };
 
-SourcePoints PrepareSource(const PointCloud& source, const IcpConfig& config, bool need_planes) {
+SourcePoints PrepareSource(const PointCloud& source, const IcpPointToPointConfig& config,
+                           const IcpPointToPlaneConfig* planes) {
   SourcePoints out;
   const PointCloud down = config.source_voxel_m > 0.0 ? VoxelDownsample(source, config.source_voxel_m) : PointCloud{};
   const PointCloud& cloud = config.source_voxel_m > 0.0 ? down : source;
   out.points = cloud.points;
-  if (!need_planes) return out;
+  if (planes == nullptr) return out;
   if (cloud.HasNormals()) {
     out.planes.reserve(cloud.size());
-    for (const Eigen::Vector3d& n : cloud.normals) out.planes.push_back(LazyPlanes::FromNormal(n, config.plane_epsilon));
+    for (const Eigen::Vector3d& n : cloud.normals) out.planes.push_back(detail::PlaneFromNormal(n, planes->plane_epsilon));
     return out;
   }
   const KdTree tree(out.points);
   const Eigen::Vector3d viewpoint =
       cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
-  out.planes = detail::ComputeLocalPlanes(tree, out.points, config.normal_k_neighbors,
-                                          4.0 * config.max_correspondence_distance_m, config.plane_epsilon, viewpoint,
-                                          config.num_threads);
+  out.planes = detail::ComputeLocalPlanes(tree, out.points, planes->normal_k_neighbors, planes->normal_radius_m,
+                                          planes->plane_epsilon, viewpoint, config.num_threads);
   return out;
 }
 
@@ -132,13 +207,9 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
   RegistrationResult result;
   result.T_target_source = T_init;
   if (src.empty() || target.empty()) return result;
-  const double final_distance = config.final_correspondence_distance_m > 0.0
-                                    ? config.final_correspondence_distance_m
-                                    : config.max_correspondence_distance_m;
+  const double final_distance = config.final_correspondence_distance_m;
   std::vector<int> matches(src.size());
-#ifdef _OPENMP
   const int threads = ThreadCount(config.num_threads);
-#endif
   Pose T = T_init;
   LinearSystem last;
   bool converged = false;
@@ -153,9 +224,7 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
     matches.assign(count, -1);
     converged = false;
     for (int it = 0; it < config.max_iterations; ++it) {
-#ifdef _OPENMP
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 256) if (threads > 1)
-#endif
       for (long i = 0; i < static_cast<long>(count); ++i) {
         const Eigen::Vector3d q = T * src[static_cast<size_t>(i) * stride];
         int& match = matches[static_cast<size_t>(i)];
@@ -195,21 +264,22 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
 }  // namespace
 
 RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpConfig& config) {
-  Validate(config);
+                                   const Pose& T_target_source_init, const IcpPointToPointConfig& config_in) {
+  Validate(config_in);
+  IcpPointToPointConfig config = config_in;
   if (config.min_range_m > 0.0) {
-    IcpConfig rest = config;
-    rest.min_range_m = 0.0;
-    return IcpPointToPoint(CropNearSensor(source, config.min_range_m), CropNearSensor(target, config.min_range_m),
-                           T_target_source_init, rest);
+    config.min_range_m = 0.0;
+    return IcpPointToPoint(CropNearSensor(source, config_in.min_range_m), CropNearSensor(target, config_in.min_range_m),
+                           T_target_source_init, config);
   }
-  if (source.empty() || target.empty()) {
+  DeriveIcpDefaults(source, target, config);
+  if (source.empty() || target.empty() || config.max_correspondence_distance_m <= 0.0) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;
     return r;
   }
   const KdTree tree(target.points);
-  const SourcePoints src = PrepareSource(source, config, false);
+  const SourcePoints src = PrepareSource(source, config, nullptr);
   return RunIcp(src.points, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
                 [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
                   const Eigen::Vector3d q = T * src.points[i];
@@ -229,15 +299,16 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
 }
 
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpConfig& config) {
-  Validate(config);
+                                   const Pose& T_target_source_init, const IcpPointToPlaneConfig& config_in) {
+  Validate(config_in);
+  IcpPointToPlaneConfig config = config_in;
   if (config.min_range_m > 0.0) {
-    IcpConfig rest = config;
-    rest.min_range_m = 0.0;
-    return IcpPointToPlane(CropNearSensor(source, config.min_range_m), CropNearSensor(target, config.min_range_m),
-                           T_target_source_init, rest);
+    config.min_range_m = 0.0;
+    return IcpPointToPlane(CropNearSensor(source, config_in.min_range_m), CropNearSensor(target, config_in.min_range_m),
+                           T_target_source_init, config);
   }
-  if (source.empty() || target.empty()) {
+  DeriveIcpDefaults(source, target, config);
+  if (source.empty() || target.empty() || config.max_correspondence_distance_m <= 0.0) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;
     return r;
@@ -245,7 +316,7 @@ RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& t
   const KdTree tree(target.points);
   LazyPlanes planes(target, tree, config);
   const PlaneObjective objective = config.plane_objective;
-  const SourcePoints src = PrepareSource(source, config, objective != PlaneObjective::kPointToPlane);
+  const SourcePoints src = PrepareSource(source, config, objective != PlaneObjective::kPointToPlane ? &config : nullptr);
   const auto prepare = [&](const std::vector<int>& matches) { planes.Prepare(matches); };
   return RunIcp(
       src.points, target, tree, T_target_source_init, config, prepare,
@@ -282,7 +353,7 @@ RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& t
 RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
                                    const KdTree& target_tree, const Pose& T_target_source_init,
                                    const IcpConfig& config) {
-  Validate(config);
+  Validate(config, true);
   Require(target.HasNormals(), "IcpPointToPlane: the target cloud has no normals");
   return RunIcp(source, target, target_tree, T_target_source_init, config, [](const std::vector<int>&) {},
                 [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {

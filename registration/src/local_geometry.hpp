@@ -1,5 +1,5 @@
-// Per-point local surface geometry for ICP (private to registration/): PCA normal and the plane-regularised
-// covariance GICP uses, from the k nearest neighbours of a point in its own cloud.
+// Per-point local surface geometry for ICP (private to registration/): the PCA normal of core's PcaOfNeighbours
+// and the plane-regularised covariance GICP uses, from the k nearest neighbours of a point in its own cloud.
 #pragma once
 
 #include <voxfuse/core/kdtree.hpp>
@@ -10,13 +10,16 @@
 
 namespace voxfuse::detail {
 
-/// One point's neighbourhood summary. valid = false when fewer than 3 neighbours were found (normal and
-/// covariance are then zero and ICP skips the point).
+/// One point's neighbourhood summary. valid = false when PCA failed (fewer than 3 neighbours): ICP then has no
+/// plane there and skips the point; normal and covariance are then unused.
 struct LocalPlane {
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< unit, unoriented (caller orients)
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< unit; oriented by the caller
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();     ///< R diag(eps, 1, 1) R^T with R the PCA axes [m^2 / m^2]
   bool valid = false;
 };
+
+/// The plane of a given unit normal n (squared norm < 0.5 or NaN: no plane): covariance I - (1 - eps) n n^T.
+LocalPlane PlaneFromNormal(const Eigen::Vector3d& n, double plane_epsilon);
 
 /// PCA over the k nearest points of `tree` (built over `points`) within radius_m of p. The covariance is
 /// regularised to a plane (Segal et al. 2009): smallest eigenvalue -> plane_epsilon, the other two -> 1.

@@ -138,3 +138,101 @@ TEST(Cli, RegisterGlobalAlignsBunnyScansWithoutAnInitialPose) {
 }
 
 }  // namespace
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+namespace {
+
+// `voxfuse register` with no flag but the clouds: ICP distances derived from the clouds (issue 16).
+
+/// The 4x4 T_target_source of a `register --json` output.
+Eigen::Matrix4d JsonPose(const std::string& json) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  const size_t at = json.find("\"T_target_source\": [[");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no T_target_source in " << json;
+    return T;
+  }
+  std::string rows = json.substr(at + 21, json.find("]]", at) - at - 21);
+  for (char& ch : rows)
+    if (ch == '[' || ch == ']' || ch == ',') ch = ' ';
+  std::istringstream in(rows);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) in >> T(r, c);
+  return T;
+}
+
+/// T_world_scan of a bun.conf "bmesh" line (SOURCE.md: q = (qx, qy, qz, qw), p_world = R(q)^T p + t).
+Eigen::Matrix4d BunnyWorldPose(const std::string& scan) {
+  std::ifstream in(voxfuse::test::DataPath("stanford_bunny_scans/bun.conf"));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string kind, file;
+    double t[3], q[4];
+    if (!(s >> kind >> file >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >> q[3])) continue;
+    if (kind != "bmesh" || file != scan + ".ply") continue;
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.block<3, 3>(0, 0) = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix().transpose();
+    T.block<3, 1>(0, 3) = Eigen::Vector3d(t[0], t[1], t[2]);
+    return T;
+  }
+  ADD_FAILURE() << "no bmesh line for " << scan;
+  return Eigen::Matrix4d::Identity();
+}
+
+/// Translation [m] and rotation [deg] between two poses.
+std::pair<double, double> PoseError(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+  const Eigen::Matrix4d d = a.inverse() * b;
+  const double cos_angle = std::clamp((d.block<3, 3>(0, 0).trace() - 1.0) / 2.0, -1.0, 1.0);
+  return {(a.block<3, 1>(0, 3) - b.block<3, 1>(0, 3)).norm(), std::acos(cos_angle) * 180.0 / M_PI};
+}
+
+void CheckDefaultRegistration(const std::string& source, const std::string& target, const Eigen::Matrix4d& truth,
+                              double max_translation_m, double max_rotation_deg) {
+  const RunResult r = RunCli("register --json --source " + source + " --target " + target);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The derived values are printed: the scale measures and every distance that was left unset.
+  EXPECT_NE(r.output.find("\"derived\": {"), std::string::npos) << r.output;
+  EXPECT_GT(JsonField(r.output, "point_spacing_m"), 0.0);
+  EXPECT_GT(JsonField(r.output, "extent_m"), 0.0);
+  const double final_m = JsonField(r.output, "final_correspondence_distance_m");
+  EXPECT_GT(final_m, 0.0);
+  EXPECT_GE(JsonField(r.output, "max_correspondence_distance_m"), final_m);
+  EXPECT_GT(JsonField(r.output, "normal_radius_m"), 0.0);
+  const auto [et, er] = PoseError(JsonPose(r.output), truth);
+  ::testing::Test::RecordProperty("translation_error_mm", std::to_string(et * 1000.0));
+  ::testing::Test::RecordProperty("rotation_error_deg", std::to_string(er));
+  EXPECT_LT(et, max_translation_m) << r.output;
+  EXPECT_LT(er, max_rotation_deg) << r.output;
+}
+
+TEST(Cli, RegisterWithDerivedDefaultsAlignsBunnyScansFromIdentity) {
+  VOXFUSE_REQUIRE_DATA("stanford_bunny_scans/bun.conf");
+  const auto dir = voxfuse::test::DataPath("stanford_bunny_scans");
+  for (const std::string scan : {"bun045", "bun315"}) {
+    SCOPED_TRACE(scan);
+    // The issue's bar: 1 mm and 0.5 degree from bun.conf's alignment.
+    CheckDefaultRegistration((dir / (scan + ".ply")).string(), (dir / "bun000.ply").string(),
+                             BunnyWorldPose("bun000").inverse() * BunnyWorldPose(scan), 0.001, 0.5);
+  }
+}
+
+TEST(Cli, RegisterWithDerivedDefaultsAlignsTheLidarPair) {
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const auto dir = voxfuse::test::DataPath("lidar_pair_fast_gicp");
+  std::ifstream in(dir / "relative.txt");
+  Eigen::Matrix4d reference;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) in >> reference(r, c);
+  ASSERT_TRUE(in) << "relative.txt";
+  // The issue's bar against the (GICP-derived) reference: 2 cm and 0.2 degree.
+  CheckDefaultRegistration((dir / "251371071.pcd").string(), (dir / "251370668.pcd").string(), reference, 0.02, 0.2);
+}
+
+}  // namespace

@@ -41,7 +41,7 @@ class SimulatedScanPair : public ::testing::Test {
 };
 
 TEST_F(SimulatedScanPair, PointToPlaneRecoversTheRelativePose) {
-  IcpConfig c;
+  IcpPointToPlaneConfig c;
   c.max_correspondence_distance_m = 0.5;
   c.final_correspondence_distance_m = 0.05;
   const RegistrationResult r = IcpPointToPlane(source_, target_, Pose::Identity(), c);
@@ -55,7 +55,7 @@ TEST_F(SimulatedScanPair, PointToPlaneRecoversTheRelativePose) {
 TEST_F(SimulatedScanPair, SymmetricAndPlaneToPlaneObjectivesRecoverTheRelativePose) {
   source_.T_cloud_sensor = Pose::Identity();  // source normals are oriented to the source sensor
   for (PlaneObjective objective : {PlaneObjective::kSymmetric, PlaneObjective::kPlaneToPlane}) {
-    IcpConfig c;
+    IcpPointToPlaneConfig c;
     c.max_correspondence_distance_m = 0.5;
     c.final_correspondence_distance_m = 0.05;
     c.plane_objective = objective;
@@ -80,7 +80,7 @@ TEST_F(SimulatedScanPair, PointToPointRecoversTheRelativePose) {
   // Point-to-point crawls along the sparse lidar rings from far away, so it starts 2 cm / 1 deg off the truth.
   Vector6d offset;
   offset << 0.015, -0.01, 0.008, 0.01, 0.008, -0.012;
-  IcpConfig c;
+  IcpPointToPointConfig c;
   c.max_correspondence_distance_m = 0.1;
   c.final_correspondence_distance_m = 0.02;
   c.max_iterations = 200;
@@ -93,7 +93,7 @@ TEST_F(SimulatedScanPair, PointToPointRecoversTheRelativePose) {
 }
 
 TEST_F(SimulatedScanPair, IsDeterministicForAnyThreadCount) {
-  IcpConfig c1, c2;
+  IcpPointToPlaneConfig c1, c2;
   c1.num_threads = 1;
   c2.num_threads = 2;
   const auto a = IcpPointToPlane(source_, target_, Pose::Identity(), c1);
@@ -110,9 +110,46 @@ TEST(Icp, EmptyInputReturnsTheInitialPose) {
   const auto r = IcpPointToPlane(empty, one, init);
   EXPECT_EQ(r.points_used, 0u);
   EXPECT_TRUE(r.T_target_source.isApprox(init));
-  IcpConfig bad;
+  IcpPointToPointConfig bad;
   bad.max_correspondence_distance_m = -1;
   EXPECT_THROW(IcpPointToPoint(one, one, init, bad), Error);
+}
+
+TEST(DeriveIcpDefaults, FillsUnsetDistancesFromSpacingAndExtent) {
+  // A 1 m x 0.5 m grid at 1 cm spacing: median nearest neighbour 1 cm, bounding-box diagonal sqrt(1.25) m.
+  PointCloud grid;
+  for (int i = 0; i <= 100; ++i)
+    for (int j = 0; j <= 50; ++j) grid.points.push_back(Eigen::Vector3d(0.01 * i, 0.01 * j, 0.0));
+  IcpPointToPlaneConfig c;
+  const IcpDerivedDefaults d = DeriveIcpDefaults(grid, grid, c);
+  EXPECT_NEAR(d.point_spacing_m, 0.01, 1e-9);
+  EXPECT_NEAR(d.extent_m, std::sqrt(1.25), 1e-9);
+  EXPECT_NEAR(c.final_correspondence_distance_m, 0.02, 1e-9);  // 2 spacings
+  EXPECT_NEAR(c.max_correspondence_distance_m, 0.1 * std::sqrt(1.25), 1e-9);  // a tenth of the extent < 32 spacings
+  EXPECT_NEAR(c.normal_radius_m, 4.0 * c.max_correspondence_distance_m, 1e-12);
+  ASSERT_EQ(d.filled.size(), 3u);
+  EXPECT_EQ(d.filled[0].first, "final_correspondence_distance_m");
+  // Set fields are kept; a set first distance below the derived final lowers the final to it.
+  IcpPointToPlaneConfig set;
+  set.max_correspondence_distance_m = 0.015;
+  const IcpDerivedDefaults d2 = DeriveIcpDefaults(grid, grid, set);
+  EXPECT_EQ(set.max_correspondence_distance_m, 0.015);
+  EXPECT_EQ(set.final_correspondence_distance_m, 0.015);
+  EXPECT_EQ(d2.filled.size(), 2u);  // final and normal radius
+  // 32 spacings cap a large extent.
+  PointCloud line;
+  for (int i = 0; i <= 10000; ++i) line.points.push_back(Eigen::Vector3d(0.01 * i, 0.0, 0.0));
+  IcpPointToPointConfig p;
+  DeriveIcpDefaults(line, line, p);
+  EXPECT_NEAR(p.max_correspondence_distance_m, 0.32, 1e-9);
+}
+
+TEST(Icp, PrebuiltTreeOverloadNeedsBothDistances) {
+  PointCloud t;
+  t.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  t.normals.assign(3, Eigen::Vector3d(0, 0, 1));
+  const KdTree tree(t.points);
+  EXPECT_THROW(IcpPointToPlane(t.points, t, tree, Pose::Identity(), IcpConfig{}), Error);
 }
 
 }  // namespace

@@ -37,44 +37,54 @@ Pose BunnyPose(const std::string& scan) {
   return Pose::Identity();
 }
 
-/// The bunny settings `voxfuse register` documents: 2 cm -> 1 mm correspondence distance.
-IcpConfig BunnyConfig() {
-  IcpConfig c;
+/// Hand-set bunny settings: 2 cm -> 1 mm correspondence distance.
+IcpPointToPlaneConfig BunnyConfig() {
+  IcpPointToPlaneConfig c;
   c.max_correspondence_distance_m = 0.02;
   c.final_correspondence_distance_m = 0.001;
   c.max_iterations = 100;
   return c;
 }
 
-void CheckBunnyPair(const std::string& source_scan) {
+/// Records a pose error as test properties (gtest XML / JSON output) instead of printing it.
+void RecordError(const std::string& name, double translation_m, double rotation_deg) {
+  ::testing::Test::RecordProperty(name + "_translation_mm", std::to_string(translation_m * 1000.0));
+  ::testing::Test::RecordProperty(name + "_rotation_deg", std::to_string(rotation_deg));
+}
+
+void CheckBunnyPair(const std::string& source_scan, bool derived) {
   VOXFUSE_REQUIRE_DATA("stanford_bunny_scans/bun.conf");
   const PointCloud target = io::ReadPointCloud(test::DataPath("stanford_bunny_scans/bun000.ply"));
   const PointCloud source = io::ReadPointCloud(test::DataPath("stanford_bunny_scans/" + source_scan + ".ply"));
   const Pose T_truth = BunnyPose("bun000").inverse() * BunnyPose(source_scan);
-  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), BunnyConfig());
+  const RegistrationResult r =
+      IcpPointToPlane(source, target, Pose::Identity(), derived ? IcpPointToPlaneConfig{} : BunnyConfig());
   const double et = (r.T_target_source.translation() - T_truth.translation()).norm();
   const double er = RotationErrorDeg(r.T_target_source, T_truth);
-  std::cout << source_scan << ": " << et * 1000 << " mm, " << er << " deg, " << r.iterations << " iterations\n";
+  RecordError(source_scan, et, er);
   EXPECT_LT(et, 0.001);  // the bar: 1 mm
   EXPECT_LT(er, 0.5);    // and 0.5 degree, from identity
 }
 
-TEST(IcpRealData, BunnyBun045ToBun000FromIdentity) { CheckBunnyPair("bun045"); }
-TEST(IcpRealData, BunnyBun315ToBun000FromIdentity) { CheckBunnyPair("bun315"); }
+TEST(IcpRealData, BunnyBun045ToBun000FromIdentity) { CheckBunnyPair("bun045", false); }
+TEST(IcpRealData, BunnyBun315ToBun000FromIdentity) { CheckBunnyPair("bun315", false); }
+// The same from the defaults alone (distances derived from the clouds' spacing and extent).
+TEST(IcpRealData, BunnyBun045ToBun000WithDerivedDefaults) { CheckBunnyPair("bun045", true); }
+TEST(IcpRealData, BunnyBun315ToBun000WithDerivedDefaults) { CheckBunnyPair("bun315", true); }
 
 TEST(IcpRealData, LidarPairMatchesReferenceRelativePose) {
   VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
   const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
   const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
   const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
-  IcpConfig c;  // the lidar settings `voxfuse register` documents
+  IcpPointToPlaneConfig c;  // hand-set lidar settings
   c.max_correspondence_distance_m = 1.0;
   c.final_correspondence_distance_m = 0.05;
   c.source_voxel_m = 0.05;
   const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
   const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
   const double er = RotationErrorDeg(r.T_target_source, T_reference);
-  std::cout << "lidar: " << et * 100 << " cm, " << er << " deg, " << r.iterations << " iterations\n";
+  RecordError("lidar", et, er);
   EXPECT_LT(et, 0.02);  // the bar against the (GICP-derived) reference: 2 cm
   EXPECT_LT(er, 0.2);   // and 0.2 degree
 }
@@ -91,7 +101,7 @@ TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
   const PointCloud target_down = down(target), source_down = down(source);
   for (bool raw : {true, false}) {
     for (PlaneObjective objective : {PlaneObjective::kPointToPlane, PlaneObjective::kPlaneToPlane}) {
-      IcpConfig c;
+      IcpPointToPlaneConfig c;
       c.max_correspondence_distance_m = 1.0;
       c.final_correspondence_distance_m = 0.25;
       c.min_range_m = 1.5;
@@ -102,13 +112,27 @@ TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
                                        : IcpPointToPlane(source_down, target_down, Pose::Identity(), c);
       const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
       const double er = RotationErrorDeg(r.T_target_source, T_reference);
-      std::cout << "lidar (bench inputs, " << (raw ? "raw" : "0.1 m") << "): " << et * 100 << " cm, " << er
-                << " deg\n";
+      RecordError(std::string("lidar_bench_") + (raw ? "raw" : "0.1m") +
+                      (objective == PlaneObjective::kPointToPlane ? "_point_to_plane" : "_plane_to_plane"),
+                  et, er);
       // The bar (2 cm / 0.2 deg); PCL GICP on the 0.1 m inputs lands 1.7 cm / 0.24 deg from the reference.
       EXPECT_LT(et, 0.02);
       EXPECT_LT(er, 0.2);
     }
   }
+}
+
+TEST(IcpRealData, LidarPairWithDerivedDefaultsMatchesReference) {
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
+  const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
+  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
+  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity());
+  const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+  const double er = RotationErrorDeg(r.T_target_source, T_reference);
+  RecordError("lidar_derived", et, er);
+  EXPECT_LT(et, 0.02);  // the bar, as above
+  EXPECT_LT(er, 0.2);
 }
 
 }  // namespace

@@ -96,20 +96,6 @@ TEST(BuildLinearSystem, IsBitIdenticalForAnyThreadCount) {
   EXPECT_EQ(a.points, pts.size());
 }
 
-TEST(EstimateRegistrationNormals, RecoversAPlaneNormalFacingTheViewpoint) {
-  PointCloud plane;
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.3, 1.0).normalized();
-  const Eigen::Vector3d a = n.unitOrthogonal(), b = n.cross(a);
-  for (int i = 0; i < 2000; ++i) plane.points.push_back(u(rng) * a + u(rng) * b);
-  Pose sensor = Pose::Identity();
-  sensor.translation() = -3.0 * n;  // the sensor is on the -n side, so normals must flip to -n
-  plane.T_cloud_sensor = sensor;
-  const auto normals = EstimateRegistrationNormals(plane);
-  for (const auto& m : normals) EXPECT_GT(m.dot(-n), 0.9999);  // exact plane: PCA normal is exact
-}
-
 TEST(VoxelDownsample, KeepsOneCentroidPerVoxel) {
   PointCloud c;
   c.points = {{0.01, 0.01, 0.01}, {0.03, 0.03, 0.03}, {0.11, 0.0, 0.0}, {-0.01, 0.0, 0.0}};

@@ -73,9 +73,16 @@ struct DetectConfig {
   size_t max_hypotheses = 16;
   bool refine = true;                   ///< false: report the RANSAC poses as they are (still scored)
   SdfRegistrationConfig sdf_refinement; ///< volume scenes
-  /// Cloud scenes: start / final correspondence distance [m], iterations, kernel, source (model) voxel [m].
-  IcpConfig icp_refinement{0.01, 0.005, 20, RobustKernel{RobustKernelType::kTukey, 0.0}, 0.004};
-  /// Cloud scenes: ICP uses at most this many model points: the icp_refinement.source_voxel_m grid, coarsened
+  /// Cloud scenes: ICP stages (start / final correspondence distance [m], iterations, kernel).
+  IcpConfig icp_refinement = [] {
+    IcpConfig c;
+    c.max_correspondence_distance_m = 0.01;
+    c.final_correspondence_distance_m = 0.005;
+    c.max_iterations = 20;
+    return c;
+  }();
+  double icp_model_voxel_m = 0.004;  ///< cloud scenes: the model is voxel-downsampled at this for ICP [m] (0 = off)
+  /// Cloud scenes: ICP uses at most this many model points: the icp_model_voxel_m grid, coarsened
   /// until this many or fewer remain (spatially even); 0 = no cap. Verification still scores every model point.
   /// (Measured on PCL's milk-carton scene: the true pose's score and surface fraction are unchanged, 0.17 mm and
   /// 1.0, at a quarter of the ICP time; bench/recognition/bench_detect.)

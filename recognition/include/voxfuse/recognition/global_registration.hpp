@@ -29,7 +29,12 @@ struct GlobalRegistrationConfig {
   GroupingConfig grouping;
   RansacConfig ransac{20000, 0.01, 3, 0.0, 1.0, 0, 0};
   /// ICP after RANSAC; its correspondence distance should cover the RANSAC error (a few inlier thresholds).
-  IcpConfig icp{0.05, 0.01, 50};
+  IcpPointToPlaneConfig icp = [] {
+    IcpPointToPlaneConfig c;
+    c.max_correspondence_distance_m = 0.05;
+    c.final_correspondence_distance_m = 0.01;
+    return c;
+  }();
   bool refine = true;   ///< false: return the RANSAC pose (score = RANSAC inlier RMSE)
   int num_threads = 0;  ///< 0 = OpenMP default, passed to every stage; results do not depend on it
 };

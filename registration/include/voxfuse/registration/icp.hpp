@@ -6,6 +6,10 @@
 #include <voxfuse/registration/result.hpp>
 #include <voxfuse/registration/robust_kernel.hpp>
 
+#include <string>
+#include <utility>
+#include <vector>
+
 namespace voxfuse {
 
 /// The residual IcpPointToPlane minimises for a correspondence (s, t), e = T s - t.
@@ -15,51 +19,91 @@ enum class PlaneObjective {
   kPlaneToPlane,  ///< e^T (C_t + R C_s R^T)^-1 e with plane-regularised covariances (Segal et al. 2009, GICP)
 };
 
+/// Stages, kernel and stopping rule of every ICP call. ICP starts at max_correspondence_distance_m and, each time
+/// a stage converges, halves the distance down to final_correspondence_distance_m (coarse-to-fine in distance).
+/// A stage at distance d uses every clamp(floor(coarse_stride_per_relax * d / final), 1, 8)-th source point and
+/// convergence thresholds scaled by d / final.
 struct IcpConfig {
-  /// Correspondences farther apart than this are dropped [m]. ICP starts here and, each time it converges,
-  /// halves the distance until final_correspondence_distance_m (coarse-to-fine in distance). A stage at distance
-  /// d uses every clamp(floor(coarse_stride_per_relax d / final), 1, 8)-th source point and convergence thresholds scaled by d / final.
-  double max_correspondence_distance_m = 0.5;
-  double final_correspondence_distance_m = 0.0;  ///< 0 = same as max (a single stage) [m]
-  int max_iterations = 50;                        ///< Gauss-Newton steps per stage
+  /// First correspondence distance [m], > 0: pairs farther apart are dropped. 0 = derive from the clouds
+  /// (DeriveIcpDefaults; the cloud overloads do it themselves, the prebuilt-tree overload needs it set).
+  double max_correspondence_distance_m = 0.0;
+  /// Last correspondence distance [m], in (0, max]. 0 = derive from the clouds (as above).
+  double final_correspondence_distance_m = 0.0;
+  int max_iterations = 50;  ///< Gauss-Newton steps per stage, >= 1
   /// Kernel on the point-to-point distance / point-to-plane residual; scale 0 = the stage's correspondence
   /// distance (Tukey then fades correspondences out smoothly towards the cut-off).
   RobustKernel kernel{RobustKernelType::kTukey, 0.0};
-  double source_voxel_m = 0.0;     ///< voxel-downsample the source first (0 = use every point) [m]
-  /// Ignore points of either cloud closer than this to its sensor (CropNearSensor; 0 = keep all) [m]. For
-  /// vehicle-mounted lidars, whose own returns move with the sensor (KISS-ICP's min_range does the same).
-  double min_range_m = 0.0;
-  int normal_k_neighbors = 16;     ///< PCA neighbourhood for target normals when the target has none
-  double translation_eps_m = 1e-5;  ///< a stage converges once an update moves less than this [m]
-  double rotation_eps_rad = 1e-5;   ///< and rotates less than this [rad]
   int num_threads = 0;              ///< 0 = OpenMP default; results are identical for any count
-  PlaneObjective plane_objective = PlaneObjective::kPointToPlane;  ///< IcpPointToPlane's residual
-  /// kPlaneToPlane: covariance eigenvalue along the normal relative to the in-plane ones (GICP's epsilon).
-  double plane_epsilon = 1e-3;
-  /// Source stride of a stage at distance d: clamp(floor(coarse_stride_per_relax * d / final), 1, 8); 0.5 keeps
-  /// every point down to twice the final distance, 1 thins the stage at twice the final distance too.
+  double translation_eps_m = 1e-5;  ///< a stage converges once an update moves less than this [m], > 0
+  double rotation_eps_rad = 1e-5;   ///< and rotates less than this [rad], > 0
+  /// Source stride factor (> 0) of the coarse stages (formula above): 0.5 keeps every point down to twice the
+  /// final distance, 1 thins the stage at twice the final distance too.
   double coarse_stride_per_relax = 0.5;
 };
 
-/// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target).
-/// score = mean correspondence distance [m]; rmse over the same. Empty inputs return the initial pose with
-/// points_used = 0. @throw voxfuse::Error on an invalid config.
-RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpConfig& config = {});
+/// IcpPointToPoint's config: the stages plus the preparation of both clouds.
+struct IcpPointToPointConfig : IcpConfig {
+  double source_voxel_m = 0.0;  ///< voxel-downsample the source first [m], >= 0 (0 = use every point)
+  /// Ignore points of either cloud closer than this to its sensor (CropNearSensor; 0 = keep all) [m], >= 0. For
+  /// vehicle-mounted lidars, whose own returns move with the sensor (KISS-ICP's min_range does the same).
+  double min_range_m = 0.0;
+};
 
-/// Minimises sum rho(n_t . (T s - t)) with target normals (used when present, else estimated by PCA and
-/// oriented to target.T_cloud_sensor or the origin). score = mean |point-to-plane distance| [m].
-/// @throw voxfuse::Error on an invalid config.
+/// IcpPointToPlane's config (clouds): also how the planes are found and which residual is used.
+struct IcpPointToPlaneConfig : IcpPointToPointConfig {
+  int normal_k_neighbors = 16;  ///< PCA neighbourhood (>= 3 points) for normals when a cloud has none
+  /// Neighbours farther than this are left out of the PCA [m]; 0 = 4 x max_correspondence_distance_m.
+  double normal_radius_m = 0.0;
+  PlaneObjective plane_objective = PlaneObjective::kPointToPlane;
+  /// kPlaneToPlane: covariance eigenvalue along the normal relative to the in-plane ones, in (0, 1] (GICP's
+  /// epsilon).
+  double plane_epsilon = 1e-3;
+};
+
+/// What DeriveIcpDefaults measured and filled in.
+struct IcpDerivedDefaults {
+  /// Point spacing [m]: median distance from a point to its nearest neighbour in its own cloud, over an even
+  /// sample of at most 2000 finite points per cloud; the larger of the two clouds.
+  double point_spacing_m = 0.0;
+  /// Extent [m]: diagonal of the axis-aligned bounding box of the finite points; the smaller of the two clouds.
+  double extent_m = 0.0;
+  /// The fields that were 0 (unset) and the values given them, by field name, in a fixed order.
+  std::vector<std::pair<std::string, double>> filled;
+};
+
+/// Fills the unset (0) scale-dependent fields of `config` from the clouds, with s = point spacing and
+/// x = extent (IcpDerivedDefaults):
+///   final_correspondence_distance_m = 2 s (pairs within two sample spacings: the matching error of a dense
+///     scan of the same surface);
+///   max_correspondence_distance_m   = clamp(x / 10, final, 32 s)   (a tenth of the object, at most 32
+///     spacings; within the basin of small objects turned by tens of degrees, while large scenes keep coarse
+///     stages local);
+///   normal_radius_m (IcpPointToPlaneConfig only) = 4 x max_correspondence_distance_m.
+/// Fields already set are kept (a set max smaller than the derived final lowers the final to it). The clouds
+/// must have at least 2 finite points each; otherwise nothing is derived and the result has no filled fields.
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPointConfig& config);
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPlaneConfig& config);
+
+/// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target); unset distances are
+/// derived first (DeriveIcpDefaults). score = mean correspondence distance [m]; rmse over the same. Empty
+/// inputs return the initial pose with points_used = 0. @throw voxfuse::Error on an invalid config.
+RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
+                                   const Pose& T_target_source_init, const IcpPointToPointConfig& config = {});
+
+/// Minimises sum rho(r) with r the residual of config.plane_objective, target normals used when present, else
+/// estimated by PCA (core PcaOfNeighbours) and oriented to target.T_cloud_sensor or the origin; points without
+/// a plane are skipped. Unset distances are derived first (DeriveIcpDefaults). score = mean |point-to-plane
+/// distance| [m]. @throw voxfuse::Error on an invalid config.
 RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpConfig& config = {});
+                                   const Pose& T_target_source_init, const IcpPointToPlaneConfig& config = {});
 
 /// Point-to-plane ICP (n_t . e) of `source` points, used as given, against a target with normals and a kd-tree
 /// the caller built on exactly target.points, so that many calls against one target (e.g. every detection
-/// hypothesis in a scene) build nothing. Same stages, kernel and convergence as above; source_voxel_m,
-/// min_range_m and plane_objective do not apply. Target normals with squared norm < 0.5 are not used as planes.
+/// hypothesis in a scene) build nothing. Same stages, kernel and convergence as above; both correspondence
+/// distances must be set (> 0). Target normals with squared norm < 0.5 (or NaN) are not used as planes.
 /// @throw voxfuse::Error when the target has no normals or the config is invalid.
 RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
                                    const KdTree& target_tree, const Pose& T_target_source_init,
-                                   const IcpConfig& config = {});
+                                   const IcpConfig& config);
 
 }  // namespace voxfuse
