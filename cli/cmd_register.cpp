@@ -54,10 +54,10 @@ int Run(const std::vector<std::string>& raw) {
        {"resolution", "global: working resolution [m]; radii scale with it (bunny 0.002, rooms 0.025)", true, false,
         "0.01"},
        {"seed", "global: RANSAC seed", true, false, "0"},
-       {"max-dist", "ICP: first correspondence distance [m] (0 = derive: min(extent / 10, 32 x point spacing))",
+       {"max-dist", "ICP: first correspondence distance [m] (0 = derive: min(extent / 10, 20 x sampling radius))",
         true, false, "0"},
-       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = derive: 2 x point "
-        "spacing)", true, false, "0"},
+       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = derive: the sampling "
+        "radius)", true, false, "0"},
        {"normal-radius", "plane: PCA neighbours within this [m] (0 = 4 x the first correspondence distance)", true,
         false, "0"},
        {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
@@ -76,8 +76,8 @@ int Run(const std::vector<std::string>& raw) {
                  "  sdf:   point-to-SDF against a TSDF: a .vdb target is used as is; a cloud target is first fused\n"
                  "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
                  "         volume of --voxel / --trunc.\n"
-                 "ICP distances left at 0 are derived from the clouds (point spacing = median nearest-neighbour\n"
-                 "distance on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). For vehicle\n"
+                 "ICP distances left at 0 are derived from the clouds (sampling radius = median distance to the 8th\n"
+                 "nearest neighbour on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). For vehicle\n"
                  "lidar scans --min-range 1.5 drops the vehicle's own returns.\n\n"
               << args.HelpText();
     return 0;
@@ -136,7 +136,7 @@ int Run(const std::vector<std::string>& raw) {
     const PointCloud tgt = c.min_range_m > 0 ? CropNearSensor(target, c.min_range_m) : target;
     const IcpDerivedDefaults d =
         method == "plane" ? DeriveIcpDefaults(src, tgt, c) : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
-    derived.Add("point_spacing_m", d.point_spacing_m).Add("extent_m", d.extent_m);
+    derived.Add("sampling_radius_m", d.sampling_radius_m).Add("extent_m", d.extent_m);
     for (const auto& [name, value] : d.filled) derived.Add(name, value);
     c.min_range_m = 0.0;  // already applied
     has_derived = true;

@@ -56,9 +56,9 @@ std::vector<Eigen::Vector3d> FiniteSample(const PointCloud& cloud, size_t limit,
   return sample;
 }
 
-/// Median nearest-neighbour distance over a sample of the cloud and the bounding-box diagonal; false with fewer
-/// than 2 finite points.
-bool MeasureScale(const PointCloud& cloud, double& spacing, double& extent) {
+/// Median distance to the 8th nearest other point over a sample of the cloud (fewer neighbours in clouds of fewer
+/// than 9 points) and the bounding-box diagonal; false with fewer than 2 finite points.
+bool MeasureScale(const PointCloud& cloud, double& sampling_radius, double& extent) {
   std::vector<Eigen::Vector3d> all;
   const std::vector<Eigen::Vector3d> sample = FiniteSample(cloud, 2000, all);
   if (all.size() < 2) return false;
@@ -69,16 +69,17 @@ bool MeasureScale(const PointCloud& cloud, double& spacing, double& extent) {
   }
   extent = (hi - lo).norm();
   const KdTree tree(all);
-  std::vector<double> nn;
+  const int k = static_cast<int>(std::min<size_t>(9, all.size()));  // the point itself and its 8 nearest
+  std::vector<double> radius;
   std::vector<int> idx;
   std::vector<double> sq;
   for (const Eigen::Vector3d& p : sample) {
-    tree.Knn(p, 2, idx, sq);  // the point itself and its nearest other point (duplicates count as 0)
-    if (sq.size() == 2) nn.push_back(std::sqrt(sq[1]));
+    tree.Knn(p, k, idx, sq);
+    if (static_cast<int>(sq.size()) == k) radius.push_back(std::sqrt(sq.back()));
   }
-  if (nn.empty()) return false;
-  std::nth_element(nn.begin(), nn.begin() + nn.size() / 2, nn.end());
-  spacing = nn[nn.size() / 2];
+  if (radius.empty()) return false;
+  std::nth_element(radius.begin(), radius.begin() + radius.size() / 2, radius.end());
+  sampling_radius = radius[radius.size() / 2];
   return true;
 }
 
@@ -87,22 +88,22 @@ bool MeasureScale(const PointCloud& cloud, double& spacing, double& extent) {
 IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPointConfig& config) {
   IcpDerivedDefaults d;
   if (config.max_correspondence_distance_m > 0.0 && config.final_correspondence_distance_m > 0.0) return d;
-  double s_spacing = 0, s_extent = 0, t_spacing = 0, t_extent = 0;
-  if (!MeasureScale(source, s_spacing, s_extent) || !MeasureScale(target, t_spacing, t_extent)) return d;
-  d.point_spacing_m = std::max(s_spacing, t_spacing);
+  double s_radius = 0, s_extent = 0, t_radius = 0, t_extent = 0;
+  if (!MeasureScale(source, s_radius, s_extent) || !MeasureScale(target, t_radius, t_extent)) return d;
+  d.sampling_radius_m = std::max(s_radius, t_radius);
   d.extent_m = std::min(s_extent, t_extent);
-  // A cloud of duplicates has spacing 0: fall back to a thousandth of the extent so the distances stay positive.
-  const double s = d.point_spacing_m > 0.0 ? d.point_spacing_m : 1e-3 * std::max(d.extent_m, 1e-6);
+  // A cloud of duplicates has radius 0: fall back to a thousandth of the extent so the distances stay positive.
+  const double s = d.sampling_radius_m > 0.0 ? d.sampling_radius_m : 1e-3 * std::max(d.extent_m, 1e-6);
   const bool max_unset = config.max_correspondence_distance_m <= 0.0;
   if (config.final_correspondence_distance_m <= 0.0) {
-    double final = 2.0 * s;
+    double final = s;
     if (!max_unset) final = std::min(final, config.max_correspondence_distance_m);
     config.final_correspondence_distance_m = final;
     d.filled.push_back({"final_correspondence_distance_m", final});
   }
   if (max_unset) {
     const double final = config.final_correspondence_distance_m;
-    const double max = std::max(final, std::min(0.1 * d.extent_m, 32.0 * s));
+    const double max = std::max(final, std::min(0.1 * d.extent_m, 20.0 * s));
     config.max_correspondence_distance_m = max;
     d.filled.push_back({"max_correspondence_distance_m", max});
   }

@@ -199,7 +199,7 @@ void CheckDefaultRegistration(const std::string& source, const std::string& targ
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The derived values are printed: the scale measures and every distance that was left unset.
   EXPECT_NE(r.output.find("\"derived\": {"), std::string::npos) << r.output;
-  EXPECT_GT(JsonField(r.output, "point_spacing_m"), 0.0);
+  EXPECT_GT(JsonField(r.output, "sampling_radius_m"), 0.0);
   EXPECT_GT(JsonField(r.output, "extent_m"), 0.0);
   const double final_m = JsonField(r.output, "final_correspondence_distance_m");
   EXPECT_GT(final_m, 0.0);

@@ -115,33 +115,41 @@ TEST(Icp, EmptyInputReturnsTheInitialPose) {
   EXPECT_THROW(IcpPointToPoint(one, one, init, bad), Error);
 }
 
-TEST(DeriveIcpDefaults, FillsUnsetDistancesFromSpacingAndExtent) {
-  // A 1 m x 0.5 m grid at 1 cm spacing: median nearest neighbour 1 cm, bounding-box diagonal sqrt(1.25) m.
+TEST(DeriveIcpDefaults, FillsUnsetDistancesFromSamplingRadiusAndExtent) {
+  // A 1 m x 0.5 m grid at 1 cm: the 8th nearest neighbour of an inner point is a diagonal one, sqrt(2) cm away;
+  // the bounding-box diagonal is sqrt(1.25) m.
   PointCloud grid;
   for (int i = 0; i <= 100; ++i)
     for (int j = 0; j <= 50; ++j) grid.points.push_back(Eigen::Vector3d(0.01 * i, 0.01 * j, 0.0));
   IcpPointToPlaneConfig c;
   const IcpDerivedDefaults d = DeriveIcpDefaults(grid, grid, c);
-  EXPECT_NEAR(d.point_spacing_m, 0.01, 1e-9);
+  const double s = 0.01 * std::sqrt(2.0);
+  EXPECT_NEAR(d.sampling_radius_m, s, 1e-9);
   EXPECT_NEAR(d.extent_m, std::sqrt(1.25), 1e-9);
-  EXPECT_NEAR(c.final_correspondence_distance_m, 0.02, 1e-9);  // 2 spacings
-  EXPECT_NEAR(c.max_correspondence_distance_m, 0.1 * std::sqrt(1.25), 1e-9);  // a tenth of the extent < 32 spacings
+  EXPECT_NEAR(c.final_correspondence_distance_m, s, 1e-9);
+  EXPECT_NEAR(c.max_correspondence_distance_m, 0.1 * std::sqrt(1.25), 1e-9);  // a tenth of the extent < 20 s
   EXPECT_NEAR(c.normal_radius_m, 4.0 * c.max_correspondence_distance_m, 1e-12);
   ASSERT_EQ(d.filled.size(), 3u);
   EXPECT_EQ(d.filled[0].first, "final_correspondence_distance_m");
   // Set fields are kept; a set first distance below the derived final lowers the final to it.
   IcpPointToPlaneConfig set;
-  set.max_correspondence_distance_m = 0.015;
+  set.max_correspondence_distance_m = 0.01;
   const IcpDerivedDefaults d2 = DeriveIcpDefaults(grid, grid, set);
-  EXPECT_EQ(set.max_correspondence_distance_m, 0.015);
-  EXPECT_EQ(set.final_correspondence_distance_m, 0.015);
+  EXPECT_EQ(set.max_correspondence_distance_m, 0.01);
+  EXPECT_EQ(set.final_correspondence_distance_m, 0.01);
   EXPECT_EQ(d2.filled.size(), 2u);  // final and normal radius
-  // 32 spacings cap a large extent.
+  // A long line at 1 cm: 8th neighbour 4 cm away, so 20 s = 0.8 m caps the tenth of its 100 m extent.
   PointCloud line;
   for (int i = 0; i <= 10000; ++i) line.points.push_back(Eigen::Vector3d(0.01 * i, 0.0, 0.0));
   IcpPointToPointConfig p;
   DeriveIcpDefaults(line, line, p);
-  EXPECT_NEAR(p.max_correspondence_distance_m, 0.32, 1e-9);
+  EXPECT_NEAR(p.max_correspondence_distance_m, 0.8, 1e-9);
+  // Too few points: nothing derived, and ICP returns the initial pose.
+  PointCloud one;
+  one.points = {{1, 2, 3}};
+  IcpPointToPointConfig q;
+  EXPECT_TRUE(DeriveIcpDefaults(one, one, q).filled.empty());
+  EXPECT_EQ(IcpPointToPoint(one, one, Pose::Identity(), q).points_used, 0u);
 }
 
 TEST(Icp, PrebuiltTreeOverloadNeedsBothDistances) {

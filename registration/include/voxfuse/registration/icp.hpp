@@ -62,25 +62,26 @@ struct IcpPointToPlaneConfig : IcpPointToPointConfig {
 
 /// What DeriveIcpDefaults measured and filled in.
 struct IcpDerivedDefaults {
-  /// Point spacing [m]: median distance from a point to its nearest neighbour in its own cloud, over an even
+  /// Sampling radius [m]: median distance from a point to its 8th nearest neighbour in its own cloud (the radius
+  /// of a 9-point patch; unlike the nearest-neighbour distance it sees the gap between lidar rings), over an even
   /// sample of at most 2000 finite points per cloud; the larger of the two clouds.
-  double point_spacing_m = 0.0;
+  double sampling_radius_m = 0.0;
   /// Extent [m]: diagonal of the axis-aligned bounding box of the finite points; the smaller of the two clouds.
   double extent_m = 0.0;
   /// The fields that were 0 (unset) and the values given them, by field name, in a fixed order.
   std::vector<std::pair<std::string, double>> filled;
 };
 
-/// Fills the unset (0) scale-dependent fields of `config` from the clouds, with s = point spacing and
+/// Fills the unset (0) scale-dependent fields of `config` from the clouds, with s = sampling radius and
 /// x = extent (IcpDerivedDefaults):
-///   final_correspondence_distance_m = 2 s (pairs within two sample spacings: the matching error of a dense
-///     scan of the same surface);
-///   max_correspondence_distance_m   = clamp(x / 10, final, 32 s)   (a tenth of the object, at most 32
-///     spacings; within the basin of small objects turned by tens of degrees, while large scenes keep coarse
-///     stages local);
+///   final_correspondence_distance_m = s (a point of one scan lies within a patch radius of the other scan's
+///     points on the same surface);
+///   max_correspondence_distance_m   = clamp(min(x / 10, 20 s), final, inf) (coarse stages reach 20 patch
+///     radii, at most a tenth of the object);
 ///   normal_radius_m (IcpPointToPlaneConfig only) = 4 x max_correspondence_distance_m.
-/// Fields already set are kept (a set max smaller than the derived final lowers the final to it). The clouds
-/// must have at least 2 finite points each; otherwise nothing is derived and the result has no filled fields.
+/// The source voxel and min_range_m are not derived (0 = off). Fields already set are kept (a set max below the
+/// derived final lowers the final to it). With fewer than 2 finite points in a cloud nothing is derived.
+/// Rule measured on the Stanford bunny scans and a Velodyne pair: registration/README.md.
 IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPointConfig& config);
 IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPlaneConfig& config);
 
