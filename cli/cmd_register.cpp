@@ -134,12 +134,15 @@ int Run(const std::vector<std::string>& raw) {
     // Derive here (on the clouds ICP will see) so that the values used can be printed; ICP keeps set fields.
     const PointCloud src = c.min_range_m > 0 ? CropNearSensor(source, c.min_range_m) : source;
     const PointCloud tgt = c.min_range_m > 0 ? CropNearSensor(target, c.min_range_m) : target;
-    const IcpDerivedDefaults d =
-        method == "plane" ? DeriveIcpDefaults(src, tgt, c) : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
-    derived.Add("sampling_radius_m", d.sampling_radius_m).Add("extent_m", d.extent_m);
-    for (const auto& [name, value] : d.filled) derived.Add(name, value);
+    const IcpDerivedDefaults d = method == "plane"
+                                     ? DeriveIcpDefaults(src, tgt, c)
+                                     : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
+    if (!d.filled.empty()) {  // the clouds were measured: print the measures and what was derived from them
+      derived.Add("sampling_radius_m", d.sampling_radius_m).Add("extent_m", d.extent_m);
+      for (const auto& [name, value] : d.filled) derived.Add(name, value);
+      has_derived = true;
+    }
     c.min_range_m = 0.0;  // already applied
-    has_derived = true;
     result = method == "plane" ? IcpPointToPlane(src, tgt, T_init, c)
                                : IcpPointToPoint(src, tgt, T_init, static_cast<const IcpPointToPointConfig&>(c));
   }

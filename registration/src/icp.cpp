@@ -29,7 +29,8 @@ void Validate(const IcpConfig& c, bool set) {
   Require(c.max_iterations > 0, "IcpConfig.max_iterations must be positive");
   Require(c.kernel.scale_m >= 0.0, "IcpConfig.kernel.scale_m must not be negative");
   Require(c.coarse_stride_per_relax > 0.0, "IcpConfig.coarse_stride_per_relax must be positive");
-  Require(c.translation_eps_m > 0.0 && c.rotation_eps_rad > 0.0, "IcpConfig: translation_eps_m and rotation_eps_rad must be positive");
+  Require(c.translation_eps_m > 0.0 && c.rotation_eps_rad > 0.0,
+          "IcpConfig: translation_eps_m and rotation_eps_rad must be positive");
 }
 
 void Validate(const IcpPointToPointConfig& c) {
@@ -85,7 +86,8 @@ bool MeasureScale(const PointCloud& cloud, double& sampling_radius, double& exte
 
 }  // namespace
 
-IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPointConfig& config) {
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target,
+                                     IcpPointToPointConfig& config) {
   IcpDerivedDefaults d;
   if (config.max_correspondence_distance_m > 0.0 && config.final_correspondence_distance_m > 0.0) return d;
   double s_radius = 0, s_extent = 0, t_radius = 0, t_extent = 0;
@@ -110,7 +112,8 @@ IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud&
   return d;
 }
 
-IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target, IcpPointToPlaneConfig& config) {
+IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud& target,
+                                     IcpPointToPlaneConfig& config) {
   IcpDerivedDefaults d = DeriveIcpDefaults(source, target, static_cast<IcpPointToPointConfig&>(config));
   if (config.normal_radius_m <= 0.0 && config.max_correspondence_distance_m > 0.0) {
     config.normal_radius_m = 4.0 * config.max_correspondence_distance_m;
@@ -189,7 +192,8 @@ SourcePoints PrepareSource(const PointCloud& source, const IcpPointToPointConfig
   if (planes == nullptr) return out;
   if (cloud.HasNormals()) {
     out.planes.reserve(cloud.size());
-    for (const Eigen::Vector3d& n : cloud.normals) out.planes.push_back(detail::PlaneFromNormal(n, planes->plane_epsilon));
+    for (const Eigen::Vector3d& n : cloud.normals)
+      out.planes.push_back(detail::PlaneFromNormal(n, planes->plane_epsilon));
     return out;
   }
   const KdTree tree(out.points);
@@ -317,7 +321,8 @@ RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& t
   const KdTree tree(target.points);
   LazyPlanes planes(target, tree, config);
   const PlaneObjective objective = config.plane_objective;
-  const SourcePoints src = PrepareSource(source, config, objective != PlaneObjective::kPointToPlane ? &config : nullptr);
+  const bool source_planes = objective != PlaneObjective::kPointToPlane;
+  const SourcePoints src = PrepareSource(source, config, source_planes ? &config : nullptr);
   const auto prepare = [&](const std::vector<int>& matches) { planes.Prepare(matches); };
   return RunIcp(
       src.points, target, tree, T_target_source_init, config, prepare,
