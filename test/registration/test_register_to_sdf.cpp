@@ -77,7 +77,6 @@ TEST_F(RoomSdf, ConvergesFrom5cm5degInAtLeast95PercentOfTrials) {
     else { worst_t = std::max(worst_t, et); worst_r = std::max(worst_r, er); }
   }
   RecordProperty("successes", successes);
-  std::cout << "converged in " << successes << " of " << trials << " trials\n";
   EXPECT_GE(successes, (95 * trials + 99) / 100) << "worst failure: " << worst_t << " m, " << worst_r << " deg";
 }
 

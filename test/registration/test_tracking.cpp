@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace voxfuse {
 namespace {
 
@@ -40,7 +42,7 @@ TEST(Tracking, RoomSceneAteBelowHalfAVoxel) {
   TrackingConfig tc;
   tc.registration.kernel.scale_m = vc.voxel_size_m;
   const TrackRun run = TrackSimulated(scene, truth, vc, tc);
-  std::cout << "room: ATE RMSE " << run.errors.ate_rmse_m * 1000 << " mm, lost " << run.lost << "\n";
+  RecordProperty("ate_rmse_mm", std::to_string(run.errors.ate_rmse_m * 1000));
   EXPECT_EQ(run.lost, 0u);
   EXPECT_LT(run.errors.ate_rmse_m, 0.5 * vc.voxel_size_m);  // the bar: half a voxel
 }
@@ -58,7 +60,7 @@ TEST(Tracking, EngineSceneAteBelowHalfAVoxel) {
   TrackingConfig tc;
   tc.registration.kernel.scale_m = vc.voxel_size_m;
   const TrackRun run = TrackSimulated(scene, truth, vc, tc);
-  std::cout << "engine: ATE RMSE " << run.errors.ate_rmse_m * 1000 << " mm, lost " << run.lost << "\n";
+  RecordProperty("ate_rmse_mm", std::to_string(run.errors.ate_rmse_m * 1000));
   EXPECT_EQ(run.lost, 0u);
   EXPECT_LT(run.errors.ate_rmse_m, 0.5 * vc.voxel_size_m);
 }

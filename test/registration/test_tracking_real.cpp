@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace voxfuse {
 namespace {
 
@@ -30,7 +32,7 @@ TEST(TrackingRealData, SevenScenes150FramesFromTheFirstPose) {
     gt.push_back(*log.frames[i].T_world_camera);
   }
   const TrajectoryErrors e = EvaluateTrajectory(est, gt);
-  std::cout << "7-Scenes: ATE RMSE " << e.ate_rmse_m * 100 << " cm, lost " << lost << "\n";
+  RecordProperty("ate_rmse_cm", std::to_string(e.ate_rmse_m * 100));
   EXPECT_EQ(lost, 0u);
   EXPECT_LE(e.ate_rmse_m, 0.03);  // the bar; the shipped poses are themselves KinectFusion-grade (~1 cm)
 }
