@@ -186,15 +186,17 @@ Eigen::Matrix4d BunnyWorldPose(const std::string& scan) {
   return Eigen::Matrix4d::Identity();
 }
 
-/// Translation [m] and rotation [deg] between two poses.
+/// Translation [m] and rotation [deg] between two poses. The rotations go through unit quaternions: a matrix
+/// printed to 6 decimals (relative.txt) is orthonormal only to ~1e-6, which the trace formula would turn into
+/// ~0.1 degree.
 std::pair<double, double> PoseError(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
-  const Eigen::Matrix4d d = a.inverse() * b;
-  const double cos_angle = std::clamp((d.block<3, 3>(0, 0).trace() - 1.0) / 2.0, -1.0, 1.0);
-  return {(a.block<3, 1>(0, 3) - b.block<3, 1>(0, 3)).norm(), std::acos(cos_angle) * 180.0 / M_PI};
+  const Eigen::Quaterniond qa = Eigen::Quaterniond(Eigen::Matrix3d(a.block<3, 3>(0, 0))).normalized();
+  const Eigen::Quaterniond qb = Eigen::Quaterniond(Eigen::Matrix3d(b.block<3, 3>(0, 0))).normalized();
+  return {(a.block<3, 1>(0, 3) - b.block<3, 1>(0, 3)).norm(), qa.angularDistance(qb) * 180.0 / M_PI};
 }
 
-void CheckDefaultRegistration(const std::string& source, const std::string& target, const Eigen::Matrix4d& truth,
-                              double max_translation_m, double max_rotation_deg) {
+void CheckDefaultRegistration(const std::string& name, const std::string& source, const std::string& target,
+                              const Eigen::Matrix4d& truth, double max_translation_m, double max_rotation_deg) {
   const RunResult r = RunCli("register --json --source " + source + " --target " + target);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The derived values are printed: the scale measures and every distance that was left unset.
@@ -206,8 +208,8 @@ void CheckDefaultRegistration(const std::string& source, const std::string& targ
   EXPECT_GE(JsonField(r.output, "max_correspondence_distance_m"), final_m);
   EXPECT_GT(JsonField(r.output, "normal_radius_m"), 0.0);
   const auto [et, er] = PoseError(JsonPose(r.output), truth);
-  ::testing::Test::RecordProperty("translation_error_mm", std::to_string(et * 1000.0));
-  ::testing::Test::RecordProperty("rotation_error_deg", std::to_string(er));
+  ::testing::Test::RecordProperty(name + "_translation_error_mm", std::to_string(et * 1000.0));
+  ::testing::Test::RecordProperty(name + "_rotation_error_deg", std::to_string(er));
   EXPECT_LT(et, max_translation_m) << r.output;
   EXPECT_LT(er, max_rotation_deg) << r.output;
 }
@@ -218,7 +220,7 @@ TEST(Cli, RegisterWithDerivedDefaultsAlignsBunnyScansFromIdentity) {
   for (const std::string scan : {"bun045", "bun315"}) {
     SCOPED_TRACE(scan);
     // The bar: 1 mm and 0.5 degree from bun.conf's alignment.
-    CheckDefaultRegistration((dir / (scan + ".ply")).string(), (dir / "bun000.ply").string(),
+    CheckDefaultRegistration(scan, (dir / (scan + ".ply")).string(), (dir / "bun000.ply").string(),
                              BunnyWorldPose("bun000").inverse() * BunnyWorldPose(scan), 0.001, 0.5);
   }
 }
@@ -232,7 +234,7 @@ TEST(Cli, RegisterWithDerivedDefaultsAlignsTheLidarPair) {
     for (int c = 0; c < 4; ++c) in >> reference(r, c);
   ASSERT_TRUE(in) << "relative.txt";
   // The bar against the (GICP-derived) reference: 2 cm and 0.2 degree.
-  CheckDefaultRegistration((dir / "251371071.pcd").string(), (dir / "251370668.pcd").string(), reference, 0.02, 0.2);
+  CheckDefaultRegistration("lidar", (dir / "251371071.pcd").string(), (dir / "251370668.pcd").string(), reference, 0.02, 0.2);
 }
 
 }  // namespace
