@@ -158,10 +158,9 @@ void PreScore(const DetectionScene& scene, const PointCloud& model, const Detect
 // Cloud scenes: the model points ICP uses, voxel-downsampled once (as IcpPointToPlane would on every call) and,
 // over max_refinement_points, on a coarser grid enlarged until at most that many remain (spatially even,
 // unlike a stride through the grid order).
-std::vector<Eigen::Vector3d> RefinementSource(const PointCloud& model, const IcpConfig& icp, size_t cap) {
-  std::vector<Eigen::Vector3d> down =
-      icp.source_voxel_m > 0.0 ? VoxelDownsample(model, icp.source_voxel_m).points : model.points;
-  double voxel = icp.source_voxel_m > 0.0 ? icp.source_voxel_m : 0.0;
+std::vector<Eigen::Vector3d> RefinementSource(const PointCloud& model, double model_voxel_m, size_t cap) {
+  std::vector<Eigen::Vector3d> down = model_voxel_m > 0.0 ? VoxelDownsample(model, model_voxel_m).points : model.points;
+  double voxel = model_voxel_m > 0.0 ? model_voxel_m : 0.0;
   if (cap > 0 && down.size() > cap && voxel <= 0.0) {
     Eigen::AlignedBox3d box;
     for (const auto& p : model.points) box.extend(p);
@@ -183,7 +182,7 @@ std::vector<Instance> RefineAndVerify(const DetectionScene& scene, const PointCl
                                       const DetectConfig& config, int threads) {
   const IcpConfig icp_cfg = WithThreads(config.icp_refinement, threads);
   const std::vector<Eigen::Vector3d> icp_source =
-      !scene.volume && config.refine ? RefinementSource(model, icp_cfg, config.max_refinement_points)
+      !scene.volume && config.refine ? RefinementSource(model, config.icp_model_voxel_m, config.max_refinement_points)
                                      : std::vector<Eigen::Vector3d>{};
   std::vector<std::optional<Instance>> refined(hyps.size());
   auto refine_one = [&](size_t k, int inner_threads) {

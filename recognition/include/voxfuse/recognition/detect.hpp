@@ -90,10 +90,10 @@ struct DetectConfig {
     c.max_iterations = 20;
     c.kernel.type = RobustKernelType::kTukey;
     c.kernel.scale_m = 0.0;
-    c.source_voxel_m = 0.004;
     return c;
   }();
-  /// Cloud scenes: ICP uses at most this many model points: the icp_refinement.source_voxel_m grid, coarsened
+  double icp_model_voxel_m = 0.004;  ///< cloud scenes: the model is voxel-downsampled at this for ICP [m] (0 = off)
+  /// Cloud scenes: ICP uses at most this many model points: the icp_model_voxel_m grid, coarsened
   /// until this many or fewer remain (spatially even); 0 = no cap. Verification still scores every model point.
   size_t max_refinement_points = 1000;
   VerificationConfig verification;

@@ -41,11 +41,10 @@ struct GlobalRegistrationConfig {
     return c;
   }();
   /// ICP after RANSAC; its correspondence distance should cover the RANSAC error (a few inlier thresholds).
-  IcpConfig icp = [] {
-    IcpConfig c;
+  IcpPointToPlaneConfig icp = [] {
+    IcpPointToPlaneConfig c;
     c.max_correspondence_distance_m = 0.05;
     c.final_correspondence_distance_m = 0.01;
-    c.max_iterations = 50;
     return c;
   }();
   bool refine = true;   ///< false: return the RANSAC pose (score = RANSAC inlier RMSE)
