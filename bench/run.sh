@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Builds (if needed) and runs every bench_* binary, then prints one table per binary with the ratio of each
-# voxfuse row to the matching peer row (same arguments).
+# voxfuse row to the matching peer row (same arguments); for bench_fusion, the voxel-throughput table
+# (bench/fusion/table.py: depth vs Open3D, lidar vs VDBFusion, points/s, voxel updates/s, bytes per voxel).
 #   bench/run.sh [BUILD_DIR]   (default: build-bench beside the source tree)
 # Environment: VOXFUSE_BENCH_ONLY=regex picks binaries by name (default all bench_*),
-#              VOXFUSE_BENCH_FILTER=regex is passed to --benchmark_filter.
+#              VOXFUSE_BENCH_FILTER=regex is passed to --benchmark_filter,
+#              VOXFUSE_BENCH_OUT=DIR keeps each binary's JSON output there (DIR/<binary>.json).
+# OMP_WAIT_POLICY defaults to PASSIVE: spinning OpenMP threads distort 2-thread runs on a shared machine.
 set -euo pipefail
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
 src="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$src/../build-bench}"
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
@@ -16,10 +20,20 @@ targets=$(cmake --build "$build" --target help | sed -n 's/^\.\.\. \(bench_[A-Za
 mapfile -t bins < <(find "$build" -type f -perm -u+x -name 'bench_*' | sort | grep -E "/bench_[^/]*$" | grep -E "$only")
 [[ ${#bins[@]} -gt 0 ]] || { echo "no bench_* binaries under $build" >&2; exit 1; }
 for bin in "${bins[@]}"; do
-  json="$(mktemp)"
+  if [[ -n "${VOXFUSE_BENCH_OUT:-}" ]]; then
+    mkdir -p "$VOXFUSE_BENCH_OUT"
+    json="$VOXFUSE_BENCH_OUT/$(basename "$bin").json"
+  else
+    json="$(mktemp)"
+  fi
   echo "== $(basename "$bin")"
   "$bin" --benchmark_filter="${VOXFUSE_BENCH_FILTER:-.}" --benchmark_format=console \
          --benchmark_out="$json" --benchmark_out_format=json >&2
+  if [[ "$(basename "$bin")" == bench_fusion ]]; then
+    python3 "$src/bench/fusion/table.py" "$json"
+    [[ -n "${VOXFUSE_BENCH_OUT:-}" ]] || rm -f "$json"
+    continue
+  fi
   python3 - "$json" <<'PY'
 import json, re, sys
 runs = [b for b in json.load(open(sys.argv[1]))["benchmarks"] if b.get("run_type", "iteration") == "iteration"]
@@ -51,5 +65,5 @@ for fam, args, rate, b in rows:
     pts = f"{b['points/s'] / 1e6:10.2f} M" if "points/s" in b else ""
     print(f"{fam:<18} {args:<26} {rate:14.2f} {unit:<10} {pts:>12} {ratio}")
 PY
-  rm -f "$json"
+  [[ -n "${VOXFUSE_BENCH_OUT:-}" ]] || rm -f "$json"
 done

@@ -1,8 +1,10 @@
-// voxfuse IntegrateDepth on 30 real 7-Scenes frames: one fresh volume per iteration, frames fused in order.
+// voxfuse IntegrateDepth on all 150 real 7-Scenes frames: one fresh volume per iteration, frames fused in order;
+// Open3D's VoxelBlockGrid (bench_open3d.cpp) runs on the same frames in the same process.
 #include <voxfuse/fusion/integrate.hpp>
 
 #include <benchmark/benchmark.h>
 
+#include "bench_counters.hpp"
 #include "bench_frames.hpp"
 
 namespace voxfuse::bench {
@@ -31,9 +33,7 @@ void BM_Voxfuse_Depth(benchmark::State& state) {
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["frames/s"] = benchmark::Counter(n * frames.depth_m.size(), benchmark::Counter::kIsRate);
-  state.counters["points/s"] = benchmark::Counter(n * frames.valid_pixels, benchmark::Counter::kIsRate);
-  state.counters["voxel_updates/s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
-  state.counters["bytes/voxel"] = static_cast<double>(memory) / static_cast<double>(active);
+  SetFusionCounters(state, frames.valid_pixels, updates, active, memory);
 }
 BENCHMARK(BM_Voxfuse_Depth)
     ->ArgsProduct({{10, 20, 50, 100}, {1, 2}})

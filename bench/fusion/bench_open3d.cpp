@@ -1,6 +1,8 @@
 // The peer: Open3D 0.16 t::geometry::VoxelBlockGrid on the same 7-Scenes frames, voxel size, truncation
 // (trunc_voxel_multiplier) and depth range, block resolution 8, blocks found with GetUniqueBlockCoordinates
-// first as Open3D's own examples do.
+// first as Open3D's own examples do. Updates, active voxels and memory are read from the grid after the last frame
+// (untimed): every update adds weight 1 (no cap in Open3D's CPU kernel), so the weight sum is the update count,
+// active voxels are those with weight > 0, memory is the allocated blocks' TSDF + weight storage plus their keys.
 #include <open3d/Open3D.h>
 #include <omp.h>
 
@@ -8,6 +10,7 @@
 
 #include <cmath>
 
+#include "bench_counters.hpp"
 #include "bench_frames.hpp"
 
 namespace voxfuse::bench {
@@ -50,7 +53,7 @@ void BM_Open3D_Depth(benchmark::State& state) {
   const Open3dFrames& f = Frames();
   const float voxel = static_cast<float>(state.range(0) / 1000.0);
   omp_set_num_threads(static_cast<int>(state.range(1)));
-  size_t visited = 0;
+  size_t visited = 0, updates = 0, active = 0, memory = 0;
   for (auto _ : state) {
     state.PauseTiming();
     auto vbg = std::make_unique<o3g::VoxelBlockGrid>(
@@ -64,13 +67,23 @@ void BM_Open3D_Depth(benchmark::State& state) {
       visited += static_cast<size_t>(blocks.GetLength()) * 512;
     }
     state.PauseTiming();
+    o3c::HashMap hashmap = vbg->GetHashMap();
+    o3c::Tensor indices;
+    hashmap.GetActiveIndices(indices);
+    const o3c::Tensor weight = vbg->GetAttribute("weight").IndexGet({indices.To(o3c::Int64)}).Contiguous();
+    const float* w = weight.GetDataPtr<float>();
+    double weight_sum = 0.0;
+    active = 0;
+    for (int64_t i = 0; i < weight.NumElements(); ++i) weight_sum += w[i], active += w[i] > 0.0f ? 1 : 0;
+    updates += static_cast<size_t>(weight_sum);
+    memory = static_cast<size_t>(hashmap.Size()) * (512 * 2 * sizeof(float) + 3 * sizeof(int32_t));
     vbg.reset();
     state.ResumeTiming();
   }
   omp_set_num_threads(omp_get_num_procs());
   const double n = static_cast<double>(state.iterations());
   state.counters["frames/s"] = benchmark::Counter(n * f.depth.size(), benchmark::Counter::kIsRate);
-  state.counters["points/s"] = benchmark::Counter(n * in.valid_pixels, benchmark::Counter::kIsRate);
+  SetFusionCounters(state, in.valid_pixels, updates, active, memory);
   state.counters["voxels_visited/s"] = benchmark::Counter(static_cast<double>(visited), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Open3D_Depth)
