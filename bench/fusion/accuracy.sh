@@ -24,6 +24,7 @@ vdb="$(find "$build" -type f -perm -u+x -name vdbfusion_kitti | head -1)"
 mkdir -p "$out"
 
 echo "== (a) 7-Scenes, 150 frames, 2 cm / 8 cm"
+mkdir -p "$out/depth_2cm"
 "$voxfuse" fuse --depth-log "$data/sevenscenes_tsdf_fusion" --voxel 0.02 --trunc 0.08 --threads "$threads" \
   --out "$out/depth_2cm" --json | tee "$out/depth_2cm/fuse.json"
 echo "voxfuse mesh vs measured depth (mesh_accuracy depth, every 10th frame):"
