@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The voxel-throughput table from bench_fusion's Google Benchmark JSON output (standard library only).
-usage: table.py BENCH_JSON [--markdown]
+usage: table.py BENCH_JSON... [--markdown]   (several files: their rows are merged, later ones win)
 
 One table per workload: Depth (voxfuse vs Open3D VoxelBlockGrid, same thread count), LidarPair and
 LidarTerrain (voxfuse vs VDBFusion, which is serial: every voxfuse row is compared with VDBFusion's 1-thread
@@ -39,8 +39,10 @@ def fmt(b, key, spec):
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    markdown = "--markdown" in sys.argv[2:]
-    rows = load(sys.argv[1])
+    markdown = "--markdown" in sys.argv[1:]
+    rows = {}
+    for path in (a for a in sys.argv[1:] if a != "--markdown"):
+        rows.update(load(path))
     header = ["voxel", "thr", "voxfuse Mpts/s", "Mupd/s", "B/vox", "active",
               "PEER Mpts/s", "Mupd/s", "B/vox", "active", "ratio wall", "ratio CPU"]
     for workload, peer in WORKLOADS:
