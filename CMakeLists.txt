@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(voxfuse VERSION 0.1.0 DESCRIPTION "Sparse volumetric mapping on OpenVDB" LANGUAGES C CXX)
+project(voxfuse VERSION 0.2.0 DESCRIPTION "Sparse volumetric mapping on OpenVDB" LANGUAGES C CXX)
 include(GNUInstallDirs)
 
 set(CMAKE_CXX_STANDARD 17)

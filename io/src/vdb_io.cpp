@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 using detail::Fail;
 
-constexpr const char* kPackedName = "tsdf_weight";  // voxfuse >= 0.2: one Int32 grid (VoxelCodec)
+constexpr const char* kPackedName = "tsdf_weight";  // voxfuse 0.2: one Int32 grid (VoxelCodec)
 constexpr const char* kTsdfName = "tsdf";            // voxfuse 0.1: float TSDF + float weight grids
 constexpr const char* kWeightName = "weight";
 constexpr const char* kColorName = "color";
