@@ -14,13 +14,14 @@ namespace voxfuse::test {
 using SdfFunction = std::function<double(const Eigen::Vector3d&)>;
 
 /// Sets every voxel centred in `box_world` with -behind_m < sdf < front_m active, with the SDF clamped to
-/// +-truncation and weight `weight`. sdf must be a true distance (1-Lipschitz): a leaf whose centre lies
-/// farther than max(behind_m, front_m) plus its half diagonal from the surface cannot qualify and is skipped.
+/// +-truncation and weight `weight`, in the 8^3 leaves whose centre lies within leaf_reach_m plus the leaf's
+/// half diagonal of the surface. sdf must be a true distance (1-Lipschitz), so with leaf_reach_m >=
+/// max(behind_m, front_m) no qualifying voxel is skipped; a smaller reach keeps whole leaves around the surface.
 inline void FillSdfBand(Volume& volume, const SdfFunction& sdf, const Eigen::AlignedBox3d& box_world,
-                        double behind_m, double front_m, float weight) {
+                        double behind_m, double front_m, double leaf_reach_m, float weight) {
   const double vs = volume.voxel_size_m();
   const float trunc = static_cast<float>(volume.truncation_m());
-  const double half_diag = std::sqrt(3.0) * 4.0 * vs, reach = std::max(behind_m, front_m) + half_diag;
+  const double half_diag = std::sqrt(3.0) * 4.0 * vs, reach = leaf_reach_m + half_diag;
   auto acc = volume.grid().getAccessor();
   const VoxelCodec& codec = volume.codec();
   const Eigen::Vector3i lo = (box_world.min() / vs).array().ceil().cast<int>();
@@ -43,18 +44,21 @@ inline void FillSdfBand(Volume& volume, const SdfFunction& sdf, const Eigen::Ali
 
 /// Every voxel of `box_world` with |sdf| < band_m, weight 1.
 inline void FillAnalytic(Volume& volume, const SdfFunction& sdf, const Eigen::AlignedBox3d& box_world, double band_m) {
-  FillSdfBand(volume, sdf, box_world, band_m, band_m, 1.0f);
+  FillSdfBand(volume, sdf, box_world, band_m, band_m, band_m, 1.0f);
 }
 
-/// A volume holding a simulator scene's exact SDF over `region`: like fusion, voxels behind the surface deeper
-/// than the truncation stay inactive, and free space is observed (clamped to +truncation) for two leaf
-/// diagonals in front of it.
+/// A volume holding a simulator scene's exact SDF over `region` rounded out to whole leaves (so surfaces on
+/// its boundary, such as a room's walls, keep their back side), in the leaves that can hold |sdf| <
+/// truncation: like fusion, voxels behind the surface deeper than the truncation stay inactive, and the free
+/// space of those leaves is observed (clamped to +truncation).
 inline Volume AnalyticSdfVolume(const sim::Scene& scene, const VolumeConfig& config, const Eigen::AlignedBox3d& region,
                                 float weight = 10.0f) {
   Volume volume(config);
-  const double front = config.truncation_m + std::sqrt(3.0) * 8.0 * config.voxel_size_m;
-  FillSdfBand(volume, [&](const Eigen::Vector3d& p) { return scene.SignedDistance(p); }, region,
-              config.truncation_m, front, weight);
+  const double leaf_m = 8.0 * config.voxel_size_m;
+  const Eigen::AlignedBox3d leaves((region.min() / leaf_m).array().floor() * leaf_m,
+                                   ((region.max() / leaf_m).array().ceil() + 1.0) * leaf_m);
+  FillSdfBand(volume, [&](const Eigen::Vector3d& p) { return scene.SignedDistance(p); }, leaves,
+              config.truncation_m, INFINITY, config.truncation_m, weight);
   return volume;
 }
 
