@@ -16,7 +16,7 @@ class UsageError : public std::runtime_error {
 };
 
 struct OptionSpec {
-  std::string name;      ///< without leading dashes
+  std::string name;  ///< without leading dashes
   std::string help;
   bool takes_value = true;
   bool repeatable = false;

@@ -51,22 +51,23 @@ void Fuse(ElevationMap& map, const PointCloud& cloud, const Pose& T, double time
 }
 
 int Run(const std::vector<std::string>& raw) {
-  Args args("voxfuse dem (--kitti DIR | --las FILE... | --cloud FILE... | --map MAP.vdb) --cell M --out DIR [--json]",
-            {{"kitti", "KITTI-style log folder (velodyne/*.bin, poses)", true, false, ""},
-             {"las", "LAS tile (uncompressed 1.0-1.4), repeatable", true, true, ""},
-             {"cloud", "PCD or PLY cloud in world coordinates, repeatable", true, true, ""},
-             {"map", "a fused TSDF volume (.vdb: DEM from its zero crossings) or a saved DEM (dem.vdb)", true, false, ""},
-             {"cell", "DEM cell size in the input's horizontal unit (m, or ft for a feet LAS)", true, false, ""},
-             {"class", "LAS only: keep points of this ASPRS class (2 = ground)", true, false, ""},
-             {"out", "output folder (created): dem.tif, dem.png (+ .json scale), hillshade.png, dem.vdb", true, false, ""},
-             {"epsg", "projected CRS code for the GeoTIFF", true, false, "from the LAS header, else user-defined"},
-             {"noise-a", "range noise sigma(r) = a + b r [m]; 0 and 0 = Welford statistics", true, false, "0"},
-             {"noise-b", "range noise slope [m/m]", true, false, "0"},
-             {"max-range", "KITTI/cloud: drop points farther from the sensor [m] (default: keep all)", true, false, ""},
-             {"min-weight", "--map volume: weight needed on both sides of a crossing", true, false, "1"},
-             {"threads", "OpenMP threads, 0 = all", true, false, "0"},
-             {"json", "print one JSON object", false, false, ""}},
-            raw);
+  Args args(
+      "voxfuse dem (--kitti DIR | --las FILE... | --cloud FILE... | --map MAP.vdb) --cell M --out DIR [--json]",
+      {{"kitti", "KITTI-style log folder (velodyne/*.bin, poses)", true, false, ""},
+       {"las", "LAS tile (uncompressed 1.0-1.4), repeatable", true, true, ""},
+       {"cloud", "PCD or PLY cloud in world coordinates, repeatable", true, true, ""},
+       {"map", "a fused TSDF volume (.vdb: DEM from its zero crossings) or a saved DEM (dem.vdb)", true, false, ""},
+       {"cell", "DEM cell size in the input's horizontal unit (m, or ft for a feet LAS)", true, false, ""},
+       {"class", "LAS only: keep points of this ASPRS class (2 = ground)", true, false, ""},
+       {"out", "output folder (created): dem.tif, dem.png (+ .json scale), hillshade.png, dem.vdb", true, false, ""},
+       {"epsg", "projected CRS code for the GeoTIFF", true, false, "from the LAS header, else user-defined"},
+       {"noise-a", "range noise sigma(r) = a + b r [m]; 0 and 0 = Welford statistics", true, false, "0"},
+       {"noise-b", "range noise slope [m/m]", true, false, "0"},
+       {"max-range", "KITTI/cloud: drop points farther from the sensor [m] (default: keep all)", true, false, ""},
+       {"min-weight", "--map volume: weight needed on both sides of a crossing", true, false, "1"},
+       {"threads", "OpenMP threads, 0 = all", true, false, "0"},
+       {"json", "print one JSON object", false, false, ""}},
+      raw);
   if (args.help()) {
     std::cout << "Builds a digital elevation map (mean, variance, count, min, max per cell) and writes a GeoTIFF\n"
                  "(band 1 elevation, band 2 variance), a 16-bit PNG height map with its scale, a hillshade preview\n"
@@ -177,17 +178,18 @@ int Run(const std::vector<std::string>& raw) {
   } else {
     std::cout << "cells        " << map.size() << " (" << dem.raster.width << " x " << dem.raster.height << " raster, "
               << cell << " " << map.config().units << ")\n"
-              << "points       " << totals.points << " (" << totals.gated << " gated as outliers), "
-              << pps / 1e6 << " M points/s\n"
-              << "elevation    " << dem.min_elevation << " .. " << dem.max_elevation << " " << map.config().units << "\n"
+              << "points       " << totals.points << " (" << totals.gated << " gated as outliers), " << pps / 1e6
+              << " M points/s\n"
+              << "elevation    " << dem.min_elevation << " .. " << dem.max_elevation << " " << map.config().units
+              << "\n"
               << "memory       " << map.MemoryBytes() / 1024.0 << " KiB\n"
               << "wrote        " << (out / "dem.tif").string() << ", dem.png, dem.png.json, hillshade.png, dem.vdb\n";
   }
   return 0;
 }
 
-const bool kRegistered =
-    RegisterCommand({"dem", "digital elevation map (GeoTIFF, PNG, hillshade) from lidar, LAS, clouds or a volume", Run});
+const bool kRegistered = RegisterCommand(
+    {"dem", "digital elevation map (GeoTIFF, PNG, hillshade) from lidar, LAS, clouds or a volume", Run});
 
 }  // namespace
 }  // namespace voxfuse::cli

@@ -33,7 +33,8 @@ struct SurfaceError {
 SurfaceError MeasureSurfaceError(const TriangleMesh& mesh, const sim::Scene& scene) {
   std::vector<double> errors(mesh.vertices.size());
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < static_cast<int>(errors.size()); ++i) errors[i] = std::abs(scene.SignedDistance(mesh.vertices[i]));
+  for (int i = 0; i < static_cast<int>(errors.size()); ++i)
+    errors[i] = std::abs(scene.SignedDistance(mesh.vertices[i]));
   SurfaceError result;
   if (errors.empty()) return result;
   for (double e : errors) result.mean_m += e;
@@ -84,32 +85,36 @@ DetectionOutcome DetectFilters(const Volume& volume, const sim::Scene& scene, re
 
 /// An oblique view from below of the filters' side of the engine, for a person to look at.
 Pose PreviewPose(const sim::Scene& scene) {
-  const Eigen::Vector3d target =
-      scene.parts.empty() ? Eigen::Vector3d(scene.Bounds().center()) : Eigen::Vector3d(scene.parts[0].T_world_part.translation());
+  const Eigen::Vector3d target = scene.parts.empty() ? Eigen::Vector3d(scene.Bounds().center())
+                                                     : Eigen::Vector3d(scene.parts[0].T_world_part.translation());
   const Eigen::Vector3d eye = target + Eigen::Vector3d(0.45, -0.55, -0.75);
   return LookAt(eye, target, Eigen::Vector3d::UnitZ());
 }
 
 int Run(const std::vector<std::string>& raw) {
-  Args args("voxfuse demo [--out DIR] [--seed S] [--rows R] [--cols C] [--spacing M] [--voxel M] [--trunc M]\n                     [--keypoints uniform|iss|harris|sift] [--no-detect] [--json]",
-            {{"out", "output folder for map.vdb, mesh.ply, preview.png", true, false, "demo_out"},
-             {"seed", "engine scene seed (places the oil filters)", true, false, "1"},
-             {"rows", "viewpoint grid rows (>= 3)", true, false, "3"},
-             {"cols", "viewpoint grid columns (>= 3)", true, false, "3"},
-             {"spacing", "viewpoint grid spacing [m]", true, false, "0.25"},
-             {"voxel", "voxel size [m]", true, false, "0.005"},
-             {"trunc", "truncation distance [m]", true, false, "0.02"},
-             {"noise", "depth noise sigma at 1 m [m] (grows with depth squared)", true, false, "0.0015"},
-             {"threads", "threads (0 = all cores)", true, false, "0"},
-             {"keypoints", "keypoint detector for finding the filters: uniform | iss | harris | sift", true, false, "uniform"},
-             {"no-detect", "skip finding the oil filters", false, false, ""},
-             {"json", "print the summary as one JSON object", false, false, ""}},
-            raw);
+  Args args(
+      "voxfuse demo [--out DIR] [--seed S] [--rows R] [--cols C] [--spacing M] [--voxel M] [--trunc M]\n               "
+      "      [--keypoints uniform|iss|harris|sift] [--no-detect] [--json]",
+      {{"out", "output folder for map.vdb, mesh.ply, preview.png", true, false, "demo_out"},
+       {"seed", "engine scene seed (places the oil filters)", true, false, "1"},
+       {"rows", "viewpoint grid rows (>= 3)", true, false, "3"},
+       {"cols", "viewpoint grid columns (>= 3)", true, false, "3"},
+       {"spacing", "viewpoint grid spacing [m]", true, false, "0.25"},
+       {"voxel", "voxel size [m]", true, false, "0.005"},
+       {"trunc", "truncation distance [m]", true, false, "0.02"},
+       {"noise", "depth noise sigma at 1 m [m] (grows with depth squared)", true, false, "0.0015"},
+       {"threads", "threads (0 = all cores)", true, false, "0"},
+       {"keypoints", "keypoint detector for finding the filters: uniform | iss | harris | sift", true, false,
+        "uniform"},
+       {"no-detect", "skip finding the oil filters", false, false, ""},
+       {"json", "print the summary as one JSON object", false, false, ""}},
+      raw);
   if (args.help()) {
-    std::cout << "Simulates the engine scene from a viewpoint grid below it, fuses the depth frames into a TSDF,\n"
-                 "writes map.vdb, mesh.ply and preview.png, measures the mesh against the true surface, then finds the\n"
-                 "oil-filter triplet in the map and measures its pose against the truth.\n\n"
-              << args.HelpText();
+    std::cout
+        << "Simulates the engine scene from a viewpoint grid below it, fuses the depth frames into a TSDF,\n"
+           "writes map.vdb, mesh.ply and preview.png, measures the mesh against the true surface, then finds the\n"
+           "oil-filter triplet in the map and measures its pose against the truth.\n\n"
+        << args.HelpText();
     return 0;
   }
   const long rows = args.GetInt("rows"), cols = args.GetInt("cols"), threads = args.GetInt("threads");
@@ -133,7 +138,8 @@ int Run(const std::vector<std::string>& raw) {
 
   const auto start = std::chrono::steady_clock::now();
   const sim::Scene scene = sim::MakeEngineScene(static_cast<std::uint32_t>(seed));
-  const std::vector<Pose> viewpoints = sim::EngineViewpoints(static_cast<int>(rows), static_cast<int>(cols), args.GetPositive("spacing"));
+  const std::vector<Pose> viewpoints =
+      sim::EngineViewpoints(static_cast<int>(rows), static_cast<int>(cols), args.GetPositive("spacing"));
   sim::DepthCameraConfig camera_config;
   camera_config.noise_sigma_at_1m_m = noise;
   camera_config.seed = static_cast<std::uint32_t>(seed);
@@ -159,9 +165,11 @@ int Run(const std::vector<std::string>& raw) {
   io::WriteMeshPly(mesh, out / "mesh.ply");
   RaycastConfig raycast_config;
   raycast_config.max_depth_m = 4.0;
-  io::WritePng(out / "preview.png", ShadeNormals(Raycast(volume, camera_config.camera, PreviewPose(scene), raycast_config)));
+  io::WritePng(out / "preview.png",
+               ShadeNormals(Raycast(volume, camera_config.camera, PreviewPose(scene), raycast_config)));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const DetectionOutcome found = detect ? DetectFilters(volume, scene, method, static_cast<int>(threads)) : DetectionOutcome{};
+  const DetectionOutcome found =
+      detect ? DetectFilters(volume, scene, method, static_cast<int>(threads)) : DetectionOutcome{};
 
   if (args.Has("json")) {
     JsonObject json;
@@ -198,16 +206,16 @@ int Run(const std::vector<std::string>& raw) {
               << "  fused " << points << " depth pixels into " << volume.ActiveVoxelCount() << " voxels of "
               << voxel * 100 << " cm (" << volume.MemoryBytes() / (1024.0 * 1024.0) << " MiB)\n"
               << "  mesh: " << mesh.vertices.size() << " vertices, " << mesh.triangles.size() << " triangles\n"
-              << "  surface error vs ground truth: mean " << error.mean_m * 1000 << " mm ("
-              << error.mean_m / voxel << " voxel), p95 " << error.p95_m * 1000 << " mm\n"
+              << "  surface error vs ground truth: mean " << error.mean_m * 1000 << " mm (" << error.mean_m / voxel
+              << " voxel), p95 " << error.p95_m * 1000 << " mm\n"
               << "  wrote " << (out / "map.vdb").string() << ", " << (out / "mesh.ply").string() << ", "
               << (out / "preview.png").string() << " in " << seconds << " s\n";
     if (detect && found.instances == 0) {
       std::cout << "  oil filters (" << recognition::ToString(method) << " keypoints): no instance found in "
                 << found.seconds << " s\n";
     } else if (detect) {
-      std::cout << "  oil filters (" << recognition::ToString(method) << " keypoints): "
-                << (found.found ? "found" : "best instance NOT verified") << ", pose error "
+      std::cout << "  oil filters (" << recognition::ToString(method)
+                << " keypoints): " << (found.found ? "found" : "best instance NOT verified") << ", pose error "
                 << found.translation_error_m * 1000 << " mm, " << found.rotation_error_deg << " deg (score "
                 << found.best.score * 1000 << " mm, " << found.best.surface_fraction * 100 << " % on the surface) in "
                 << found.seconds << " s\n";

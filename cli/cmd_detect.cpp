@@ -60,17 +60,20 @@ PointCloud LoadModel(const std::string& path, double spacing_m, const NormalEsti
 }
 
 int Run(const std::vector<std::string>& raw) {
-  Args args("voxfuse detect --scene (MAP.vdb | CLOUD.pcd | CLOUD.ply) --model (MESH | CLOUD) [options]",
-            {{"scene", "map (.vdb) or point cloud (.pcd, .ply) to search", true, false, ""},
-             {"model", "the part: a mesh (.stl, .obj, .ply with faces) or a point cloud (.pcd, .ply)", true, false, ""},
-             {"roi", "keep scene points in the box xmin,ymin,zmin,xmax,ymax,zmax (scene frame, metres)", true, false, ""},
-             {"keypoints", "keypoint detector: uniform | iss | harris | sift", true, false, "uniform"},
-             {"resolution", "scene resolution the parameters scale with [m] (default: the map's voxel size, "
-                            "or 0.005 for a cloud)", true, false, ""},
-             {"shot-radius", "SHOT support radius [m] (default 12 x resolution)", true, false, ""},
-             {"max-instances", "print at most this many instances", true, false, "10"},
-             {"json", "print one JSON object", false, false, ""}},
-            raw, 0);
+  Args args(
+      "voxfuse detect --scene (MAP.vdb | CLOUD.pcd | CLOUD.ply) --model (MESH | CLOUD) [options]",
+      {{"scene", "map (.vdb) or point cloud (.pcd, .ply) to search", true, false, ""},
+       {"model", "the part: a mesh (.stl, .obj, .ply with faces) or a point cloud (.pcd, .ply)", true, false, ""},
+       {"roi", "keep scene points in the box xmin,ymin,zmin,xmax,ymax,zmax (scene frame, metres)", true, false, ""},
+       {"keypoints", "keypoint detector: uniform | iss | harris | sift", true, false, "uniform"},
+       {"resolution",
+        "scene resolution the parameters scale with [m] (default: the map's voxel size, "
+        "or 0.005 for a cloud)",
+        true, false, ""},
+       {"shot-radius", "SHOT support radius [m] (default 12 x resolution)", true, false, ""},
+       {"max-instances", "print at most this many instances", true, false, "10"},
+       {"json", "print one JSON object", false, false, ""}},
+      raw, 0);
   if (args.help()) {
     std::cout << "Finds a known part in a map or a point cloud: keypoints and SHOT descriptors on both, matching,\n"
                  "geometric-consistency grouping, RANSAC, refinement (on the SDF for a map, point-to-plane ICP\n"

@@ -74,8 +74,7 @@ int Run(const std::vector<std::string>& raw) {
       g.push_back(gt.poses[i]);
     }
   }
-  if (e.size() < 3)
-    throw Error(args.Get("est") + ": fewer than 3 poses could be associated with " + args.Get("gt"));
+  if (e.size() < 3) throw Error(args.Get("est") + ": fewer than 3 poses could be associated with " + args.Get("gt"));
   const TrajectoryErrors r = EvaluateTrajectory(e, g, static_cast<int>(delta));
   if (args.Has("json")) {
     JsonObject json;

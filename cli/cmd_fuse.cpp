@@ -53,10 +53,10 @@ void OverridePoses(io::DepthLog& log, const fs::path& file) {
   for (auto& frame : log.frames) {
     size_t best = 0;
     for (size_t i = 1; i < traj.size(); ++i)
-      if (std::abs(traj.timestamps[i] - frame.timestamp) < std::abs(traj.timestamps[best] - frame.timestamp))
-        best = i;
+      if (std::abs(traj.timestamps[i] - frame.timestamp) < std::abs(traj.timestamps[best] - frame.timestamp)) best = i;
     frame.T_world_camera = std::abs(traj.timestamps[best] - frame.timestamp) <= 0.02
-                               ? std::optional<Pose>(traj.poses[best]) : std::nullopt;
+                               ? std::optional<Pose>(traj.poses[best])
+                               : std::nullopt;
   }
 }
 
@@ -90,8 +90,7 @@ void FuseKitti(const io::KittiLog& log, Volume& volume, const ScanIntegrationCon
   for (size_t n = 0; n < ids.size(); ++n) {
     const PointCloud scan = io::ReadKittiScan(log.scan_paths[ids[n]]);
     IntegrationStats stats;
-    totals.integrate_seconds +=
-        Timed([&] { stats = IntegrateScan(volume, scan, log.T_world_velo[ids[n]], config); });
+    totals.integrate_seconds += Timed([&] { stats = IntegrateScan(volume, scan, log.T_world_velo[ids[n]], config); });
     totals.points += stats.points, totals.voxel_updates += stats.voxel_updates, ++totals.frames;
     bar.Update(n + 1);
   }

@@ -11,8 +11,8 @@ namespace voxfuse::cli {
 namespace {
 
 int Run(const std::vector<std::string>& raw) {
-  Args args("voxfuse info MAP.vdb [--json]",
-            {{"json", "print one JSON object instead of text", false, false, ""}}, raw, 1);
+  Args args("voxfuse info MAP.vdb [--json]", {{"json", "print one JSON object instead of text", false, false, ""}}, raw,
+            1);
   if (args.help()) {
     std::cout << "Prints a map's metadata, bounding box, active voxels and memory.\n\n" << args.HelpText();
     return 0;
@@ -39,8 +39,10 @@ int Run(const std::vector<std::string>& raw) {
         .Add("memory_bytes", bytes)
         .Add("bytes_per_active_voxel", active ? static_cast<double>(bytes) / active : 0.0);
     if (!box.isEmpty()) {
-      json.AddRaw("bbox_min_m", "[" + JsonNumber(box.min().x()) + ", " + JsonNumber(box.min().y()) + ", " + JsonNumber(box.min().z()) + "]");
-      json.AddRaw("bbox_max_m", "[" + JsonNumber(box.max().x()) + ", " + JsonNumber(box.max().y()) + ", " + JsonNumber(box.max().z()) + "]");
+      json.AddRaw("bbox_min_m", "[" + JsonNumber(box.min().x()) + ", " + JsonNumber(box.min().y()) + ", " +
+                                    JsonNumber(box.min().z()) + "]");
+      json.AddRaw("bbox_max_m", "[" + JsonNumber(box.max().x()) + ", " + JsonNumber(box.max().y()) + ", " +
+                                    JsonNumber(box.max().z()) + "]");
     }
     std::cout << json.str() << "\n";
     return 0;

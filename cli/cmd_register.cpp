@@ -44,20 +44,25 @@ Volume TargetVolume(const std::filesystem::path& file, double voxel, double trun
 int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
-      "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] [--min-range M]\n"
+      "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] "
+      "[--min-range M]\n"
       "                 [--voxel M --trunc M] [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
-       {"method", "point (point-to-point ICP), plane (point-to-plane ICP), sdf (point-to-SDF) or global "
-        "(keypoints + SHOT + RANSAC, then ICP: needs no initial pose)", true, false, "plane"},
+       {"method",
+        "point (point-to-point ICP), plane (point-to-plane ICP), sdf (point-to-SDF) or global "
+        "(keypoints + SHOT + RANSAC, then ICP: needs no initial pose)",
+        true, false, "plane"},
        {"resolution", "global: working resolution [m]; radii scale with it (bunny 0.002, rooms 0.025)", true, false,
         "0.01"},
        {"seed", "global: RANSAC seed", true, false, "0"},
-       {"max-dist", "ICP: first correspondence distance [m] (0 = derive: min(extent / 10, 20 x sampling radius))",
+       {"max-dist", "ICP: first correspondence distance [m] (0 = derive: min(extent / 10, 20 x sampling radius))", true,
+        false, "0"},
+       {"final-dist",
+        "ICP: halve the distance after each convergence down to this [m] (0 = derive: the sampling "
+        "radius)",
         true, false, "0"},
-       {"final-dist", "ICP: halve the distance after each convergence down to this [m] (0 = derive: the sampling "
-        "radius)", true, false, "0"},
        {"normal-radius", "plane: PCA neighbours within this [m] (0 = 4 x the first correspondence distance)", true,
         false, "0"},
        {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
@@ -77,7 +82,8 @@ int Run(const std::vector<std::string>& raw) {
                  "         as one lidar-style scan from its viewpoint (PCD VIEWPOINT, else the origin) into a\n"
                  "         volume of --voxel / --trunc.\n"
                  "ICP distances left at 0 are derived from the clouds (sampling radius = median distance to the 8th\n"
-                 "nearest neighbour on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). For vehicle\n"
+                 "nearest neighbour on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). "
+                 "For vehicle\n"
                  "lidar scans --min-range 1.5 drops the vehicle's own returns.\n\n"
               << args.HelpText();
     return 0;
@@ -106,8 +112,8 @@ int Run(const std::vector<std::string>& raw) {
     result = recognition::GlobalRegistration(Transformed(source, T_init), target, c);
     result.T_target_source = result.T_target_source * T_init;
   } else if (method == "sdf") {
-    const Volume volume =
-        TargetVolume(args.Get("target"), args.GetPositive("voxel"), args.GetPositive("trunc"), static_cast<int>(threads));
+    const Volume volume = TargetVolume(args.Get("target"), args.GetPositive("voxel"), args.GetPositive("trunc"),
+                                       static_cast<int>(threads));
     SdfRegistrationConfig c;
     c.max_iterations = static_cast<int>(iterations);
     c.num_threads = static_cast<int>(threads);
@@ -124,7 +130,8 @@ int Run(const std::vector<std::string>& raw) {
         (c.max_correspondence_distance_m > 0 && c.final_correspondence_distance_m > c.max_correspondence_distance_m))
       throw UsageError("--final-dist must be in [0, --max-dist]");
     c.normal_radius_m = args.GetDouble("normal-radius");
-    if (!(c.normal_radius_m >= 0) || !std::isfinite(c.normal_radius_m)) throw UsageError("--normal-radius must be >= 0");
+    if (!(c.normal_radius_m >= 0) || !std::isfinite(c.normal_radius_m))
+      throw UsageError("--normal-radius must be >= 0");
     c.source_voxel_m = args.GetDouble("source-voxel");
     if (!(c.source_voxel_m >= 0) || !std::isfinite(c.source_voxel_m)) throw UsageError("--source-voxel must be >= 0");
     c.min_range_m = args.GetDouble("min-range");
@@ -162,7 +169,8 @@ int Run(const std::vector<std::string>& raw) {
     if (has_derived) json.Add("derived", derived);
     std::cout << json.str() << "\n";
   } else {
-    std::cout << std::setprecision(9) << "T_target_source:\n" << result.T_target_source.matrix() << "\n"
+    std::cout << std::setprecision(9) << "T_target_source:\n"
+              << result.T_target_source.matrix() << "\n"
               << std::setprecision(6) << "method " << method << ", " << result.iterations << " iterations, "
               << (result.converged ? "converged" : "NOT converged") << ", " << result.points_used
               << " points used, score " << result.score << " m, rmse " << result.rmse << " m, " << seconds << " s\n";

@@ -29,7 +29,8 @@ std::vector<Pose> TerrainPath(const sim::Scene& terrain, int count, double step_
 
 std::string PartsJson(const sim::Scene& scene, const std::string& name, long seed) {
   std::vector<JsonObject> parts;
-  for (const auto& part : scene.parts) parts.push_back(JsonObject().Add("name", part.name).Add("T_world_part", part.T_world_part));
+  for (const auto& part : scene.parts)
+    parts.push_back(JsonObject().Add("name", part.name).Add("T_world_part", part.T_world_part));
   return JsonObject().Add("scene", name).Add("seed", static_cast<long long>(seed)).Add("parts", parts).str() + "\n";
 }
 
@@ -37,7 +38,8 @@ int Run(const std::vector<std::string>& raw) {
   Args args("voxfuse simulate (engine|room|terrain) [--seed S] [--frames N] --out DIR [--noise M] [--json]",
             {{"seed", "scene and noise seed", true, false, "1"},
              {"out", "output folder", true, false, ""},
-             {"frames", "frames to render (engine: a grid of at least this many; room: a loop; terrain: lidar scans)", true, false, "9"},
+             {"frames", "frames to render (engine: a grid of at least this many; room: a loop; terrain: lidar scans)",
+              true, false, "9"},
              {"noise", "depth noise sigma at 1 m, or lidar range noise [m]", true, false, "0.0015"},
              {"json", "print a JSON summary", false, false, ""}},
             raw, 1);
@@ -58,10 +60,14 @@ int Run(const std::vector<std::string>& raw) {
   const std::filesystem::path out = args.Get("out");
 
   sim::Scene scene;
-  if (name == "engine") scene = sim::MakeEngineScene(static_cast<std::uint32_t>(seed));
-  else if (name == "room") scene = sim::MakeRoomScene(static_cast<std::uint32_t>(seed));
-  else if (name == "terrain") scene = sim::MakeTerrainScene(static_cast<std::uint32_t>(seed));
-  else throw UsageError("unknown scene '" + name + "' (engine, room or terrain)");
+  if (name == "engine")
+    scene = sim::MakeEngineScene(static_cast<std::uint32_t>(seed));
+  else if (name == "room")
+    scene = sim::MakeRoomScene(static_cast<std::uint32_t>(seed));
+  else if (name == "terrain")
+    scene = sim::MakeTerrainScene(static_cast<std::uint32_t>(seed));
+  else
+    throw UsageError("unknown scene '" + name + "' (engine, room or terrain)");
 
   std::filesystem::create_directories(out);
   size_t written = 0;
@@ -104,8 +110,13 @@ int Run(const std::vector<std::string>& raw) {
   io::WriteFileAtomically(out / "parts.json", PartsJson(scene, name, seed));
 
   if (args.Has("json")) {
-    std::cout << JsonObject().Add("scene", name).Add("seed", static_cast<long long>(seed)).Add("frames", written)
-                     .Add("out", out.string()).str() << "\n";
+    std::cout << JsonObject()
+                     .Add("scene", name)
+                     .Add("seed", static_cast<long long>(seed))
+                     .Add("frames", written)
+                     .Add("out", out.string())
+                     .str()
+              << "\n";
   } else {
     std::cout << "voxfuse simulate: wrote " << written << (name == "terrain" ? " lidar scans" : " depth frames")
               << " of the " << name << " scene (seed " << seed << ") to " << out.string() << "\n";

@@ -117,9 +117,8 @@ int Run(const std::vector<std::string>& raw) {
   ProgressBar progress("tracking", count);
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < count; ++i) {
-    const TrackingFrameResult r =
-        lidar ? tracker.AddScan(io::ReadPointCloud(kitti_log->scan_paths[i]))
-              : tracker.AddDepthFrame(io::LoadDepthFrame(*depth_log, i), depth_log->camera);
+    const TrackingFrameResult r = lidar ? tracker.AddScan(io::ReadPointCloud(kitti_log->scan_paths[i]))
+                                        : tracker.AddDepthFrame(io::LoadDepthFrame(*depth_log, i), depth_log->camera);
     if (!r.tracked) {
       ++lost;
     } else {

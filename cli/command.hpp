@@ -9,7 +9,7 @@ namespace voxfuse::cli {
 
 struct Command {
   std::string name;
-  std::string summary;  ///< one line for `voxfuse --help`
+  std::string summary;                                           ///< one line for `voxfuse --help`
   std::function<int(const std::vector<std::string>& args)> run;  ///< args after the subcommand name
 };
 

@@ -9,10 +9,18 @@ std::string JsonEscape(const std::string& text) {
   std::string out = "\"";
   for (char c : text) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -63,7 +71,8 @@ JsonObject& JsonObject::AddRaw(const std::string& key, const std::string& json) 
 
 std::string JsonObject::str() const {
   std::string out = "{";
-  for (size_t i = 0; i < fields_.size(); ++i) out += (i ? ", " : "") + JsonEscape(fields_[i].first) + ": " + fields_[i].second;
+  for (size_t i = 0; i < fields_.size(); ++i)
+    out += (i ? ", " : "") + JsonEscape(fields_[i].first) + ": " + fields_[i].second;
   return out + "}";
 }
 

@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
   const auto& commands = Commands();
   auto print_help = [&](std::ostream& out) {
     out << "usage: voxfuse <command> [options]   (voxfuse <command> --help for its options)\n\ncommands:\n";
-    for (const auto& c : commands) out << "  " << c.name << std::string(c.name.size() < 12 ? 12 - c.name.size() : 1, ' ') << c.summary << "\n";
+    for (const auto& c : commands)
+      out << "  " << c.name << std::string(c.name.size() < 12 ? 12 - c.name.size() : 1, ' ') << c.summary << "\n";
   };
   if (argc < 2) {
     print_help(std::cerr);

@@ -26,8 +26,8 @@ int main(int argc, char** argv) {
     }
     const voxfuse::TriangleMesh mesh = voxfuse::ExtractMesh(volume);
     voxfuse::io::WriteMeshPly(mesh, argv[2]);
-    std::cout << log.frames.size() << " frames -> " << volume.ActiveVoxelCount() << " voxels, "
-              << mesh.triangles.size() << " triangles in " << argv[2] << "\n";
+    std::cout << log.frames.size() << " frames -> " << volume.ActiveVoxelCount() << " voxels, " << mesh.triangles.size()
+              << " triangles in " << argv[2] << "\n";
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -1,8 +1,8 @@
 // Core KdTree against PCL 1.13's KdTreeFLANN on the queries ICP makes: the real lidar pair (points within 1.5 m of
 // the sensor removed, 0.1 m voxel centroids, ~16k points per scan), target scan in the tree, source scan moved by
 // relative.txt as queries. Nearest = one bounded nearest neighbour (0.25 m, ICP's final stage; PCL: Knn/1), Knn16
-// = the 16 nearest (the PCA normal neighbourhood; PCL: Knn/16), Build = constructing the tree. Single-threaded; per-query time is
-// Time / queries.
+// = the 16 nearest (the PCA normal neighbourhood; PCL: Knn/16), Build = constructing the tree. Single-threaded;
+// per-query time is Time / queries.
 #include <bench_data.hpp>
 
 #include <voxfuse/core/kdtree.hpp>
@@ -40,7 +40,8 @@ struct Clouds {
     const Pose T = io::ReadPoseMatrix(bench::DataPath("lidar_pair_fast_gicp/relative.txt"));
     for (const auto& p : source.points) queries.push_back(T * p);
     for (const auto& p : target)
-      pcl_target->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+      pcl_target->push_back(
+          pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
     ok = true;
   }
   static const Clouds& Get() {

@@ -14,8 +14,8 @@
 
 namespace {
 
-using voxfuse::Pose;
 using voxfuse::PointCloud;
+using voxfuse::Pose;
 
 constexpr double kCell = 0.1;
 
@@ -70,8 +70,16 @@ void BM_IntegrateCloud(benchmark::State& state) {
   state.counters["cells"] = static_cast<double>(map.size());
   state.counters["bytes_per_cell"] = static_cast<double>(map.MemoryBytes()) / static_cast<double>(map.size());
 }
-BENCHMARK(BM_IntegrateCloud)->ArgNames({"threads", "fresh"})->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_IntegrateCloud)
+    ->ArgNames({"threads", "fresh"})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
 
 /// The naive baseline: per point, world transform, cell key, hash-map look-up, Welford update (mean, M2, min,
 /// max, count, time), single-threaded.
@@ -88,7 +96,8 @@ void NaiveIntegrate(std::unordered_map<std::uint64_t, NaiveCell>& map, const Poi
     const Eigen::Vector3d p = T * p_sensor;
     const auto i = static_cast<std::int32_t>(std::floor(p.x() / kCell));
     const auto j = static_cast<std::int32_t>(std::floor(p.y() / kCell));
-    NaiveCell& c = map[(static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) | static_cast<std::uint32_t>(j)];
+    NaiveCell& c =
+        map[(static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) | static_cast<std::uint32_t>(j)];
     const double z = p.z();
     if (c.count == 0) {
       c.lo = c.hi = static_cast<float>(z);
@@ -127,8 +136,14 @@ void BM_NaiveUnorderedMapWelford(benchmark::State& state) {
   state.counters["bytes_per_cell"] = bytes / static_cast<double>(map.size());
   state.counters["cells"] = static_cast<double>(map.size());
 }
-BENCHMARK(BM_NaiveUnorderedMapWelford)->ArgNames({"fresh"})->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)
-    ->UseRealTime()->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_NaiveUnorderedMapWelford)
+    ->ArgNames({"fresh"})
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
 
 }  // namespace
 

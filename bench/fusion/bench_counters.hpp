@@ -17,7 +17,8 @@ inline void SetFusionCounters(benchmark::State& state, size_t points_per_iterati
   state.counters["voxel_updates/s"] =
       benchmark::Counter(static_cast<double>(total_updates), benchmark::Counter::kIsRate);
   state.counters["active_voxels"] = static_cast<double>(active_voxels);
-  state.counters["bytes/voxel"] = static_cast<double>(memory_bytes) / static_cast<double>(std::max<size_t>(1, active_voxels));
+  state.counters["bytes/voxel"] =
+      static_cast<double>(memory_bytes) / static_cast<double>(std::max<size_t>(1, active_voxels));
 }
 
 }  // namespace voxfuse::bench

@@ -24,8 +24,8 @@ void BM_Voxfuse_Depth(benchmark::State& state) {
     auto volume = std::make_unique<Volume>(VolumeConfig{voxel, kTruncVoxels * voxel});
     state.ResumeTiming();
     for (size_t f = 0; f < frames.depth_m.size(); ++f)
-      updates += IntegrateDepth(*volume, frames.depth_m[f], frames.camera, frames.T_world_camera[f], config)
-                     .voxel_updates;
+      updates +=
+          IntegrateDepth(*volume, frames.depth_m[f], frames.camera, frames.T_world_camera[f], config).voxel_updates;
     state.PauseTiming();
     active = volume->ActiveVoxelCount(), memory = volume->MemoryBytes();
     volume.reset();

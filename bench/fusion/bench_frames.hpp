@@ -24,7 +24,7 @@ struct Scans {
   std::vector<PointCloud> points_sensor;  ///< points in range [kScanMinRange_m, kScanMaxRange_m] only
   std::vector<Pose> T_world_sensor;
   std::vector<std::vector<Eigen::Vector3d>> points_world;  ///< the same points in the world frame (VDBFusion)
-  size_t points = 0;  ///< over all scans
+  size_t points = 0;                                       ///< over all scans
 };
 
 /// The real fast_gicp pair (../shared/data/lidar_pair_fast_gicp) as the log pcd_pair_to_kitti.py writes with

@@ -47,8 +47,8 @@ void VdbFusionMissing(benchmark::State& state) {
 #endif
 
 [[maybe_unused]] const bool kRegistered = [] {
-  for (auto [family, input] : {std::pair{"BM_Voxfuse_LidarPair", &PairLogScans},
-                               std::pair{"BM_Voxfuse_LidarTerrain", &TerrainScans}}) {
+  for (auto [family, input] :
+       {std::pair{"BM_Voxfuse_LidarPair", &PairLogScans}, std::pair{"BM_Voxfuse_LidarTerrain", &TerrainScans}}) {
     benchmark::RegisterBenchmark(family, VoxfuseLidar, input)
         ->ArgsProduct({{10, 20, 50, 100}, {1, 2}})
         ->ArgNames({"voxel_mm", "threads"})

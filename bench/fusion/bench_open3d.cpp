@@ -20,7 +20,7 @@ namespace o3c = open3d::core;
 namespace o3g = open3d::t::geometry;
 
 struct Open3dFrames {
-  std::vector<o3g::Image> depth;  // uint16 millimetres
+  std::vector<o3g::Image> depth;       // uint16 millimetres
   std::vector<o3c::Tensor> extrinsic;  // T_camera_world, Float64 4x4
   o3c::Tensor intrinsic;
 };
@@ -61,8 +61,8 @@ void BM_Open3D_Depth(benchmark::State& state) {
         std::vector<o3c::SizeVector>{{1}, {1}}, voxel, 8, 40000, o3c::Device("CPU:0"));
     state.ResumeTiming();
     for (size_t i = 0; i < f.depth.size(); ++i) {
-      const o3c::Tensor blocks = vbg->GetUniqueBlockCoordinates(f.depth[i], f.intrinsic, f.extrinsic[i], 1000.0f,
-                                                                kDepthMax_m, kTruncVoxels);
+      const o3c::Tensor blocks =
+          vbg->GetUniqueBlockCoordinates(f.depth[i], f.intrinsic, f.extrinsic[i], 1000.0f, kDepthMax_m, kTruncVoxels);
       vbg->Integrate(blocks, f.depth[i], f.intrinsic, f.extrinsic[i], 1000.0f, kDepthMax_m, kTruncVoxels);
       visited += static_cast<size_t>(blocks.GetLength()) * 512;
     }

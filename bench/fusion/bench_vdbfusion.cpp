@@ -40,8 +40,8 @@ void VdbFusionLidar(benchmark::State& state, const Scans& (*input)()) {
 }
 
 [[maybe_unused]] const bool kRegistered = [] {
-  for (auto [family, input] : {std::pair{"BM_VDBFusion_LidarPair", &PairLogScans},
-                               std::pair{"BM_VDBFusion_LidarTerrain", &TerrainScans}}) {
+  for (auto [family, input] :
+       {std::pair{"BM_VDBFusion_LidarPair", &PairLogScans}, std::pair{"BM_VDBFusion_LidarTerrain", &TerrainScans}}) {
     benchmark::RegisterBenchmark(family, VdbFusionLidar, input)
         ->ArgsProduct({{10, 20, 50, 100}, {1}})
         ->ArgNames({"voxel_mm", "threads"})

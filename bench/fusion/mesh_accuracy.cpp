@@ -81,8 +81,9 @@ class MeshDistance {
             if (it == cells_.end()) continue;
             for (int t : it->second) {
               const Eigen::Vector3i& tri = mesh_.triangles[t];
-              const double d = (p - ClosestOnTriangle(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]],
-                                                      mesh_.vertices[tri[2]])).norm();
+              const double d =
+                  (p - ClosestOnTriangle(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]))
+                      .norm();
               best = std::min(best, d);
             }
           }
@@ -110,8 +111,9 @@ double Quantile(std::vector<double> v, double q) {
 }
 
 double Share(const std::vector<double>& v, double limit) {
-  return v.empty() ? 0.0 : static_cast<double>(std::count_if(v.begin(), v.end(), [&](double d) { return d <= limit; })) /
-                               static_cast<double>(v.size());
+  return v.empty() ? 0.0
+                   : static_cast<double>(std::count_if(v.begin(), v.end(), [&](double d) { return d <= limit; })) /
+                         static_cast<double>(v.size());
 }
 
 TriangleMesh LoadMesh(const std::string& path) {
@@ -132,9 +134,10 @@ std::vector<Vec3> SampleSurface(const TriangleMesh& mesh, size_t n) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Vec3> samples(n);
   for (auto& s : samples) {
-    const size_t t = std::min(mesh.triangles.size() - 1,
-                              static_cast<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * area) -
-                                                  cumulative.begin()));
+    const size_t t =
+        std::min(mesh.triangles.size() - 1,
+                 static_cast<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * area) -
+                                     cumulative.begin()));
     double r1 = std::sqrt(u(rng)), r2 = u(rng);
     const auto& tri = mesh.triangles[t];
     s = (1 - r1) * mesh.vertices[tri[0]] + r1 * (1 - r2) * mesh.vertices[tri[1]] + r1 * r2 * mesh.vertices[tri[2]];
@@ -183,11 +186,12 @@ int Depth(const std::string& mesh_path, const std::string& data, int step) {
     samples.Nearest(points[i], &d2);
     sampled[i] = std::sqrt(d2);
   }
-  std::printf("{\"median_m\": %.6f, \"p90_m\": %.6f, \"coverage\": %.6f, \"sampled_median_m\": %.6f, "
-              "\"sampled_p90_m\": %.6f, \"sampled_coverage\": %.6f, \"cover_m\": %.4f, \"points\": %zu, "
-              "\"mesh_triangles\": %zu, \"surface_samples\": %zu}\n",
-              Quantile(exact, 0.5), Quantile(exact, 0.9), Share(exact, cover), Quantile(sampled, 0.5),
-              Quantile(sampled, 0.9), Share(sampled, cover), cover, points.size(), mesh.triangles.size(), n_samples);
+  std::printf(
+      "{\"median_m\": %.6f, \"p90_m\": %.6f, \"coverage\": %.6f, \"sampled_median_m\": %.6f, "
+      "\"sampled_p90_m\": %.6f, \"sampled_coverage\": %.6f, \"cover_m\": %.4f, \"points\": %zu, "
+      "\"mesh_triangles\": %zu, \"surface_samples\": %zu}\n",
+      Quantile(exact, 0.5), Quantile(exact, 0.9), Share(exact, cover), Quantile(sampled, 0.5), Quantile(sampled, 0.9),
+      Share(sampled, cover), cover, points.size(), mesh.triangles.size(), n_samples);
   return 0;
 }
 
@@ -209,11 +213,13 @@ int Kitti(const std::string& mesh_path, const std::string& dir, double within, s
   for (long i = 0; i < static_cast<long>(points.size()); ++i)
     near[i] = distance.Distance(points[i], 2.0 * within) <= within;
   size_t n_all = 0, n_range = 0, total_range = 0;
-  for (size_t i = 0; i < points.size(); ++i) n_all += near[i], n_range += near[i] && in_range[i], total_range += in_range[i];
-  std::printf("{\"within_m\": %.4f, \"share_in_range\": %.6f, \"points_in_range\": %zu, \"share_all\": %.6f, "
-              "\"points\": %zu, \"mesh_triangles\": %zu}\n",
-              within, static_cast<double>(n_range) / std::max<size_t>(1, total_range), total_range,
-              static_cast<double>(n_all) / std::max<size_t>(1, points.size()), points.size(), mesh.triangles.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    n_all += near[i], n_range += near[i] && in_range[i], total_range += in_range[i];
+  std::printf(
+      "{\"within_m\": %.4f, \"share_in_range\": %.6f, \"points_in_range\": %zu, \"share_all\": %.6f, "
+      "\"points\": %zu, \"mesh_triangles\": %zu}\n",
+      within, static_cast<double>(n_range) / std::max<size_t>(1, total_range), total_range,
+      static_cast<double>(n_all) / std::max<size_t>(1, points.size()), points.size(), mesh.triangles.size());
   return 0;
 }
 

@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
       ++frames;
     }
     const auto mesh = volume.ExtractTriangleMesh();
-    if (!open3d::io::WriteTriangleMesh(argv[4], *mesh)) throw std::runtime_error(std::string(argv[4]) + ": write failed");
+    if (!open3d::io::WriteTriangleMesh(argv[4], *mesh))
+      throw std::runtime_error(std::string(argv[4]) + ": write failed");
     std::printf("{\"frames\": %zu, \"vertices\": %zu, \"triangles\": %zu}\n", frames, mesh->vertices_.size(),
                 mesh->triangles_.size());
   } catch (const std::exception& e) {

@@ -19,8 +19,9 @@
 namespace voxfuse {
 namespace {
 
-const char* kFiles[] = {"pcl_object_recognition/milk_cartoon_all_small_clorox.pcd", "lidar_pair_fast_gicp/251370668.pcd",
-                        "3dmatch_redkitchen_pair/cloud_bin_0.ply", "stanford_bunny_scans/bun000.ply"};
+const char* kFiles[] = {"pcl_object_recognition/milk_cartoon_all_small_clorox.pcd",
+                        "lidar_pair_fast_gicp/251370668.pcd", "3dmatch_redkitchen_pair/cloud_bin_0.ply",
+                        "stanford_bunny_scans/bun000.ply"};
 
 void BM_Voxfuse_ReadCloud(benchmark::State& state) {
   const std::string relative = kFiles[state.range(0)];

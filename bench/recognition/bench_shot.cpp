@@ -101,8 +101,20 @@ void BM_Keypoints(benchmark::State& state) {
   state.counters["keypoints"] = static_cast<double>(count);
 }
 
-BENCHMARK(BM_Shot_Voxfuse)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime()->MeasureProcessCPUTime();
-BENCHMARK(BM_Shot_Pcl)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_Shot_Voxfuse)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(BM_Shot_Pcl)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 BENCHMARK(BM_Keypoints)
     ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
     ->ArgNames({"method", "threads"})

@@ -188,12 +188,21 @@ void BM_VoxfuseIcp(benchmark::State& state) {
 }
 void BM_VoxfusePointToPlane(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPointToPlane>(state); }
 void BM_VoxfusePlaneToPlane(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPlaneToPlane>(state); }
-BENCHMARK(BM_VoxfusePointToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_VoxfusePointToPlane)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MeasureProcessCPUTime();
-BENCHMARK(BM_VoxfusePlaneToPlane)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_VoxfusePlaneToPlane)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MeasureProcessCPUTime();
 void BM_VoxfuseGicpLike(benchmark::State& state) { BM_VoxfuseIcp<PlaneObjective::kPlaneToPlane, true>(state); }
-BENCHMARK(BM_VoxfuseGicpLike)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_VoxfuseGicpLike)
+    ->ArgsProduct({{1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MeasureProcessCPUTime();
 
 /// PCL peers: same 1.0 m correspondence distance, at most 64 outer iterations, PCL's own default convergence
@@ -225,14 +234,20 @@ void BM_PclIcp(benchmark::State& state) {
   icp.setTransformationEpsilon(1e-8);
   RunPcl(state, icp);
 }
-BENCHMARK(BM_PclIcp)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_PclIcp)
+    ->ArgsProduct({{1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MeasureProcessCPUTime();
 
 void BM_PclGicp(benchmark::State& state) {
   pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
   RunPcl(state, gicp);
 }
-BENCHMARK(BM_PclGicp)->ArgsProduct({{1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_PclGicp)
+    ->ArgsProduct({{1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MeasureProcessCPUTime();
 
 }  // namespace

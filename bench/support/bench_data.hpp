@@ -10,7 +10,8 @@ namespace voxfuse::bench {
 
 inline std::filesystem::path DataPath(const std::string& relative) {
   const char* env = std::getenv("VOXFUSE_DATA_DIR");
-  std::filesystem::path root = (env && *env) ? std::filesystem::path(env) : std::filesystem::path(VOXFUSE_DEFAULT_DATA_DIR);
+  std::filesystem::path root =
+      (env && *env) ? std::filesystem::path(env) : std::filesystem::path(VOXFUSE_DEFAULT_DATA_DIR);
   return root / relative;
 }
 

@@ -32,7 +32,8 @@ KdTree::KdTree(const std::vector<Eigen::Vector3d>& points, int leaf_size) {
   nodes_.reserve(2 * (tree_points_.size() / leaf_size + 1));
   Build(0, static_cast<int>(tree_points_.size()), leaf_size);  // permutes tree_points_ and original_index_
   tree_position_.assign(points.size(), -1);
-  for (size_t t = 0; t < original_index_.size(); ++t) tree_position_[static_cast<size_t>(original_index_[t])] = static_cast<int>(t);
+  for (size_t t = 0; t < original_index_.size(); ++t)
+    tree_position_[static_cast<size_t>(original_index_[t])] = static_cast<int>(t);
 }
 
 int KdTree::Build(int begin, int end, int leaf_size) {

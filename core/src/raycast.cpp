@@ -2,7 +2,6 @@
 #include <voxfuse/core/parallel.hpp>
 #include <voxfuse/core/raycast.hpp>
 
-
 #include <algorithm>
 #include <cmath>
 
@@ -93,7 +92,9 @@ RgbImage ShadeNormals(const RaycastImage& image) {
 Pose LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
   const Eigen::Vector3d forward = (target - eye).normalized();
   Eigen::Vector3d right = forward.cross(up);
-  if (right.norm() < 1e-6) right = forward.cross(Eigen::Vector3d::UnitX().cross(forward).norm() > 1e-6 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY());
+  if (right.norm() < 1e-6)
+    right = forward.cross(Eigen::Vector3d::UnitX().cross(forward).norm() > 1e-6 ? Eigen::Vector3d::UnitX()
+                                                                                : Eigen::Vector3d::UnitY());
   right.normalize();
   const Eigen::Vector3d down = forward.cross(right);
   Pose T_world_camera = Pose::Identity();

@@ -102,8 +102,10 @@ Eigen::AlignedBox3d Volume::BoundingBoxWorld() const {
   if (grid_->activeVoxelCount() == 0) return box;
   const openvdb::CoordBBox bbox = grid_->evalActiveVoxelBoundingBox();
   const double half = 0.5 * config_.voxel_size_m;
-  box.extend(IndexToWorld(Eigen::Vector3d(bbox.min().x(), bbox.min().y(), bbox.min().z())) - Eigen::Vector3d::Constant(half));
-  box.extend(IndexToWorld(Eigen::Vector3d(bbox.max().x(), bbox.max().y(), bbox.max().z())) + Eigen::Vector3d::Constant(half));
+  box.extend(IndexToWorld(Eigen::Vector3d(bbox.min().x(), bbox.min().y(), bbox.min().z())) -
+             Eigen::Vector3d::Constant(half));
+  box.extend(IndexToWorld(Eigen::Vector3d(bbox.max().x(), bbox.max().y(), bbox.max().z())) +
+             Eigen::Vector3d::Constant(half));
   return box;
 }
 
@@ -134,7 +136,7 @@ openvdb::FloatGrid::Ptr Volume::SdfFloatGrid() const {
   openvdb::tree::LeafManager<openvdb::FloatTree> leaves(sdf->tree());
   const VoxelCodec codec = codec_;
   const Grid::TreeType& packed = grid_->tree();
-  leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+  leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
     const Leaf* src = packed.probeConstLeaf(leaf.origin());
     if (!src) return;
     const std::int32_t* in = src->buffer().data();

@@ -28,8 +28,8 @@ inline bool InRange(const Eigen::Vector3d& p_world, double inv_voxel) {
 }
 
 /// Checks the volume, the pose (finite, rotation orthonormal) and the shared config fields.
-inline void ValidateCommon(const std::string& fn, const Volume& volume, const Pose& T_world_sensor,
-                           double min_m, double max_m, float max_weight, int num_threads, const char* range) {
+inline void ValidateCommon(const std::string& fn, const Volume& volume, const Pose& T_world_sensor, double min_m,
+                           double max_m, float max_weight, int num_threads, const char* range) {
   const double vs = volume.voxel_size_m(), trunc = volume.truncation_m();
   Require(std::isfinite(vs) && vs > 0.0, fn + ": voxel_size_m must be positive, got " + std::to_string(vs));
   Require(std::isfinite(trunc) && trunc > 0.0, fn + ": truncation_m must be positive, got " + std::to_string(trunc));
@@ -42,11 +42,9 @@ inline void ValidateCommon(const std::string& fn, const Volume& volume, const Po
   Require(num_threads >= 0, fn + ": num_threads must be >= 0 (0 = default), got " + std::to_string(num_threads));
   const Eigen::Matrix3d R = T_world_sensor.linear();
   Require(T_world_sensor.matrix().allFinite(), fn + ": pose has non-finite entries");
-  Require((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
-              R.determinant() > 0.0,
+  Require((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 && R.determinant() > 0.0,
           fn + ": pose rotation is not orthonormal");
-  Require(InRange(T_world_sensor.translation(), 1.0 / vs),
-          fn + ": sensor position is beyond the volume's index range");
+  Require(InRange(T_world_sensor.translation(), 1.0 / vs), fn + ": sensor position is beyond the volume's index range");
 }
 
 /// Observation weight of one sample (0 = skip) for sdf already clamped above at +truncation.

@@ -9,7 +9,6 @@
 #include <tuple>
 #include <vector>
 
-
 namespace voxfuse {
 namespace {
 
@@ -40,9 +39,8 @@ ElevationMap DemFromVolume(const Volume& volume, const DemFromVolumeConfig& conf
   for (const ZeroCrossing& c : FindZeroCrossings(volume, zc))
     if (c.rising) all.push_back({c.voxel.x(), c.voxel.y(), (c.voxel.z() + c.t) * voxel});
   // Highest crossing per column first; ties cannot reorder (total order on i, j, z).
-  std::sort(all.begin(), all.end(), [](const Crossing& a, const Crossing& b) {
-    return std::tie(a.i, a.j, b.z_m) < std::tie(b.i, b.j, a.z_m);
-  });
+  std::sort(all.begin(), all.end(),
+            [](const Crossing& a, const Crossing& b) { return std::tie(a.i, a.j, b.z_m) < std::tie(b.i, b.j, a.z_m); });
   PointCloud columns;
   for (size_t q = 0; q < all.size(); ++q) {
     if (q > 0 && all[q].i == all[q - 1].i && all[q].j == all[q - 1].j) continue;

@@ -15,8 +15,8 @@ constexpr int kTile = 8;  // pixels per tile edge before splitting
 
 class TileCollector {
  public:
-  TileCollector(const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera,
-                const DepthBand& band, std::vector<openvdb::Coord>& out)
+  TileCollector(const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera, const DepthBand& band,
+                std::vector<openvdb::Coord>& out)
       : depth_(depth), cam_(camera), T_wc_(T_world_camera), band_(band), out_(out) {
     R_cw_ = T_world_camera.linear().transpose();
     t_cw_ = -(R_cw_ * T_world_camera.translation());
@@ -68,9 +68,9 @@ class TileCollector {
           lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
         }
     // Half-spaces n_c . p_c + off >= 0 in the camera frame, mapped to the world frame.
-    const std::array<Eigen::Vector4d, 6> planes_c = {
-        Eigen::Vector4d(1, 0, -a, 0), Eigen::Vector4d(-1, 0, b, 0), Eigen::Vector4d(0, 1, -c, 0),
-        Eigen::Vector4d(0, -1, e, 0), Eigen::Vector4d(0, 0, 1, -z0), Eigen::Vector4d(0, 0, -1, z1)};
+    const std::array<Eigen::Vector4d, 6> planes_c = {Eigen::Vector4d(1, 0, -a, 0),  Eigen::Vector4d(-1, 0, b, 0),
+                                                     Eigen::Vector4d(0, 1, -c, 0),  Eigen::Vector4d(0, -1, e, 0),
+                                                     Eigen::Vector4d(0, 0, 1, -z0), Eigen::Vector4d(0, 0, -1, z1)};
     std::array<Eigen::Vector4d, 6> planes_w;
     for (int i = 0; i < 6; ++i) {
       const Eigen::Vector3d n_c = planes_c[i].head<3>();

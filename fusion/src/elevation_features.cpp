@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 
-
 namespace voxfuse {
 namespace {
 
@@ -24,8 +23,7 @@ double Mean(const ElevationCell* cell) { return cell && cell->count > 0 ? cell->
 
 }  // namespace
 
-TerrainFeatures TerrainFeaturesAt(const ElevationMap& map, const CellKey& key,
-                                       const TraversabilityConfig& config) {
+TerrainFeatures TerrainFeaturesAt(const ElevationMap& map, const CellKey& key, const TraversabilityConfig& config) {
   Validate(config);
   TerrainFeatures f;
   const double h0 = Mean(map.Find(key));
@@ -70,7 +68,8 @@ TerrainFeatures TerrainFeaturesAt(const ElevationMap& map, const CellKey& key,
   } else {
     const double wsum = config.slope_weight + config.step_weight + config.roughness_weight;
     const double penalty = wsum > 0 ? (config.slope_weight * slope_ratio + config.step_weight * step_ratio +
-                                       config.roughness_weight * rough_ratio) / wsum
+                                       config.roughness_weight * rough_ratio) /
+                                          wsum
                                     : 0.0;
     f.traversability = static_cast<float>(std::clamp(1.0 - penalty, 0.0, 1.0));
   }

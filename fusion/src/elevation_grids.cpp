@@ -43,7 +43,8 @@ openvdb::GridPtrVec ElevationMapToGrids(const ElevationMap& map) {
   auto count = MakeLayer<openvdb::Int32Grid>("count", map);
   auto gated = MakeLayer<openvdb::Int32Grid>("gated", map);
   auto time = MakeLayer<openvdb::DoubleGrid>("time_s", map);
-  auto a_mean = mean->getAccessor(), a_var = variance->getAccessor(), a_lo = lo->getAccessor(), a_hi = hi->getAccessor();
+  auto a_mean = mean->getAccessor(), a_var = variance->getAccessor(), a_lo = lo->getAccessor(),
+       a_hi = hi->getAccessor();
   auto a_count = count->getAccessor(), a_gated = gated->getAccessor();
   auto a_time = time->getAccessor();
   for (size_t q = 0; q < map.size(); ++q) {
@@ -88,8 +89,8 @@ ElevationMap ElevationMapFromGrids(const openvdb::GridPtrVec& grids) {
   const size_t active = mean->activeVoxelCount();
   for (const auto& layer : {openvdb::GridBase::Ptr(variance), openvdb::GridBase::Ptr(lo), openvdb::GridBase::Ptr(hi),
                             openvdb::GridBase::Ptr(count), openvdb::GridBase::Ptr(gated), openvdb::GridBase::Ptr(time)})
-    Require(layer->activeVoxelCount() == active, "elevation map grids: layer '" + layer->getName() +
-                                                     "' has a different number of cells than 'mean_m'");
+    Require(layer->activeVoxelCount() == active,
+            "elevation map grids: layer '" + layer->getName() + "' has a different number of cells than 'mean_m'");
   auto a_var = variance->getConstAccessor(), a_lo = lo->getConstAccessor(), a_hi = hi->getConstAccessor();
   auto a_count = count->getConstAccessor(), a_gated = gated->getConstAccessor();
   auto a_time = time->getConstAccessor();

@@ -24,7 +24,7 @@ inline std::int32_t FloorToInt(double v) {
 
 /// Reused buffers (one set per calling thread) so repeated scans do not reallocate.
 struct Scratch {
-  std::vector<CellKey> keys;           ///< per point; i == internal::kSkipKey for dropped points
+  std::vector<CellKey> keys;  ///< per point; i == internal::kSkipKey for dropped points
   std::vector<float> z_m, noise_var_m2;
   std::vector<std::int32_t> positions;  ///< per point: its cell in map.cells(), -1 when dropped
   std::vector<std::uint64_t> touched;   ///< one bit per cell position in the scan's position range
@@ -82,7 +82,8 @@ void ValidateConfig(const CloudIntegrationConfig& c) {
           "CloudIntegrationConfig.gate_mahalanobis must be >= 0");
   Require(std::isfinite(c.gate_floor_m) && c.gate_floor_m >= 0, "CloudIntegrationConfig.gate_floor_m must be >= 0");
   Require(c.gate_min_count >= 1, "CloudIntegrationConfig.gate_min_count must be >= 1");
-  Require(c.min_range_m >= 0 && c.max_range_m > c.min_range_m, "CloudIntegrationConfig: need 0 <= min_range_m < max_range_m");
+  Require(c.min_range_m >= 0 && c.max_range_m > c.min_range_m,
+          "CloudIntegrationConfig: need 0 <= min_range_m < max_range_m");
 }
 
 }  // namespace

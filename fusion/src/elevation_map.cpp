@@ -61,7 +61,6 @@ const ElevationCell* ElevationMap::Find(const CellKey& key) const {
   return k < 0 ? nullptr : &cells_[static_cast<size_t>(k)];
 }
 
-
 std::optional<double> ElevationMap::ElevationWorld(const CellKey& key) const {
   const ElevationCell* cell = Find(key);
   if (!cell || cell->count == 0) return std::nullopt;

@@ -33,8 +33,7 @@ struct DepthKernel {
   /// stores into the leaf buffers cannot force them to be reloaded.
   size_t Run(fusion_detail::LeafBatch& batch, size_t i) const {
     const openvdb::Coord& o = batch.origin(i);
-    const Eigen::Vector3f base =
-        (R_cw * (Eigen::Vector3d(o.x(), o.y(), o.z()) * voxel) + t_cw).cast<float>();
+    const Eigen::Vector3f base = (R_cw * (Eigen::Vector3d(o.x(), o.y(), o.z()) * voxel) + t_cw).cast<float>();
     const float ax[3] = {R_cw_vs(0, 0), R_cw_vs(1, 0), R_cw_vs(2, 0)};
     const float ay[3] = {R_cw_vs(0, 1), R_cw_vs(1, 1), R_cw_vs(2, 1)};
     const float az[3] = {R_cw_vs(0, 2), R_cw_vs(1, 2), R_cw_vs(2, 2)};
@@ -107,8 +106,8 @@ struct DepthKernel {
 void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera,
               const DepthIntegrationConfig& config, const RgbImage* color) {
   const std::string fn = "IntegrateDepth";
-  fusion_detail::ValidateCommon(fn, volume, T_world_camera, config.min_depth_m, config.max_depth_m,
-                                config.max_weight, config.num_threads, "depth");
+  fusion_detail::ValidateCommon(fn, volume, T_world_camera, config.min_depth_m, config.max_depth_m, config.max_weight,
+                                config.num_threads, "depth");
   Require(camera.width > 0 && camera.height > 0 && std::isfinite(camera.fx) && std::isfinite(camera.fy) &&
               camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.cx) && std::isfinite(camera.cy),
           fn + ": invalid camera (need positive size and focal lengths, finite principal point)");
@@ -130,11 +129,10 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
                                 const RgbImage* color) {
   Validate(volume, depth_m, camera, T_world_camera, config, color);
   const int threads = fusion_detail::ThreadCount(config.num_threads);
-  fusion_detail::DepthBand band{volume.voxel_size_m(), volume.truncation_m(), config.min_depth_m,
-                                config.max_depth_m, config.space_carving};
+  fusion_detail::DepthBand band{volume.voxel_size_m(), volume.truncation_m(), config.min_depth_m, config.max_depth_m,
+                                config.space_carving};
   // Read-only up to here: a thrown error leaves the volume untouched.
-  fusion_detail::DepthLeaves leaves =
-      fusion_detail::CollectDepthLeaves(depth_m, camera, T_world_camera, band, threads);
+  fusion_detail::DepthLeaves leaves = fusion_detail::CollectDepthLeaves(depth_m, camera, T_world_camera, band, threads);
   IntegrationStats stats;
   stats.points = leaves.valid_pixels;
   if (leaves.origins.empty()) return stats;

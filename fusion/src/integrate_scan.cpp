@@ -16,10 +16,10 @@ using fusion_detail::kLeafDim;
 
 /// One valid return in index units (voxel = 1), relative to the sensor's voxel `base`.
 struct Ray {
-  float dir[3];     ///< unit direction
-  float inv_dir[3]; ///< 1 / dir (inf for a zero component)
-  float range;      ///< sensor-to-point distance [voxels]
-  float t0, t1;     ///< the updated band along the ray [voxels]
+  float dir[3];         ///< unit direction
+  float inv_dir[3];     ///< 1 / dir (inf for a zero component)
+  float range;          ///< sensor-to-point distance [voxels]
+  float t0, t1;         ///< the updated band along the ray [voxels]
   std::uint32_t point;  ///< index into the scan (colour lookup)
 };
 
@@ -86,7 +86,7 @@ struct ScanKernel {
   const std::vector<std::uint32_t>* leaf_start = nullptr;  // per leaf: first entry in ray_of
   const std::vector<std::uint32_t>* ray_of = nullptr;      // rays of each leaf, in ray order
   const std::vector<Eigen::Vector3f>* colors = nullptr;
-  openvdb::Coord base;  // the sensor's voxel; ray coordinates are relative to it
+  openvdb::Coord base;          // the sensor's voxel; ray coordinates are relative to it
   float origin[3] = {0, 0, 0};  // sensor position relative to base [voxels]
   float voxel = 0, trunc = 0, max_weight = 0;
   Weighting weighting = Weighting::kConstant;
@@ -149,8 +149,7 @@ struct ScanKernel {
         });
       }
       // The 8 voxels the SDF at the return is interpolated from, so every return is observed by its cell.
-      const int ex = FloorInt((e[0])), ey = FloorInt((e[1])),
-                ez = FloorInt((e[2]));
+      const int ex = FloorInt((e[0])), ey = FloorInt((e[1])), ez = FloorInt((e[2]));
       for (int c = 0; c < 8; ++c) {
         const int x = ex + (c & 1), y = ey + ((c >> 1) & 1), z = ez + ((c >> 2) & 1);
         if (x < 0 || y < 0 || z < 0 || x >= kLeafDim || y >= kLeafDim || z >= kLeafDim) continue;
@@ -167,12 +166,12 @@ struct ScanKernel {
 
 void Validate(const std::string& fn, const Volume& volume, const PointCloud& points, const Pose& T_world_sensor,
               const ScanIntegrationConfig& config) {
-  fusion_detail::ValidateCommon(fn, volume, T_world_sensor, config.min_range_m, config.max_range_m,
-                                config.max_weight, config.num_threads, "range");
+  fusion_detail::ValidateCommon(fn, volume, T_world_sensor, config.min_range_m, config.max_range_m, config.max_weight,
+                                config.num_threads, "range");
   Require(points.size() < (1ull << 31), fn + ": too many points in one scan");
   Require(!config.integrate_color || points.colors.size() == points.size(),
-          fn + ": integrate_color needs one colour per point, got " + std::to_string(points.colors.size()) +
-              " for " + std::to_string(points.size()) + " points");
+          fn + ": integrate_color needs one colour per point, got " + std::to_string(points.colors.size()) + " for " +
+              std::to_string(points.size()) + " points");
 }
 
 }  // namespace
@@ -185,8 +184,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const double vs = volume.voxel_size_m(), inv_vs = 1.0 / vs;
   const double trunc_vox = volume.truncation_m() * inv_vs;
   const Eigen::Vector3d o_idx = T_world_sensor.translation() * inv_vs;
-  const openvdb::Coord base(FloorInt((o_idx.x())), FloorInt((o_idx.y())),
-                            FloorInt((o_idx.z())));
+  const openvdb::Coord base(FloorInt((o_idx.x())), FloorInt((o_idx.y())), FloorInt((o_idx.z())));
   const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(base.x(), base.y(), base.z());
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const double t_start_carve = config.min_range_m * inv_vs;
@@ -264,7 +262,8 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const Eigen::Vector3d o = T_world_sensor.translation();
   Require(fusion_detail::InRange(o + Eigen::Vector3d::Constant(reach), inv_vs) &&
               fusion_detail::InRange(o - Eigen::Vector3d::Constant(reach), inv_vs),
-          fn + ": the scan (up to " + std::to_string(reach) + " m from the sensor) reaches beyond the volume's index range");
+          fn + ": the scan (up to " + std::to_string(reach) +
+              " m from the sensor) reaches beyond the volume's index range");
 
   // Pass 2 (serial): dense leaf ids in first-touch order, then each leaf's rays in ray order (counting sort),
   // so the result does not depend on the thread count.

@@ -103,7 +103,8 @@ DepthLog ReadSevenScenesLog(const fs::path& dir) {
     frame.depth_path = depth_path.string();
     frame.timestamp = static_cast<double>(number) / kSevenScenesRateHz;
     const std::string stem = depth_path.filename().string();
-    const fs::path pose_path = frames_dir / (stem.substr(0, stem.size() - std::string(".depth.png").size()) + ".pose.txt");
+    const fs::path pose_path =
+        frames_dir / (stem.substr(0, stem.size() - std::string(".depth.png").size()) + ".pose.txt");
     if (fs::exists(pose_path)) {
       const auto m = ReadNumbers(pose_path, "pose file");
       if (m.size() != 16) Fail(pose_path, "expected a 4x4 matrix (16 numbers), got " + std::to_string(m.size()));
@@ -157,7 +158,8 @@ DepthLog ReadTumLog(const fs::path& dir) {
     const Trajectory truth = ReadTumTrajectory(dir / "groundtruth.txt");
     std::vector<size_t> order(truth.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return truth.timestamps[a] < truth.timestamps[b]; });
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return truth.timestamps[a] < truth.timestamps[b]; });
     for (DepthFrame& frame : log.frames) {
       // Nearest ground-truth stamp by binary search over the sorted stamps.
       auto it = std::lower_bound(order.begin(), order.end(), frame.timestamp,
@@ -200,9 +202,9 @@ void WriteSevenScenesLog(const fs::path& dir, const PinholeCamera& camera, doubl
   fs::create_directories(dir / "frames", ec);
   if (ec) Fail(dir, "cannot create folder: " + ec.message());
   using detail::FormatExact;
-  WriteFileAtomically(dir / "camera-intrinsics.txt",
-                      FormatExact(camera.fx) + " 0 " + FormatExact(camera.cx) + "\n0 " + FormatExact(camera.fy) + " " +
-                          FormatExact(camera.cy) + "\n0 0 1\n");
+  WriteFileAtomically(dir / "camera-intrinsics.txt", FormatExact(camera.fx) + " 0 " + FormatExact(camera.cx) + "\n0 " +
+                                                         FormatExact(camera.fy) + " " + FormatExact(camera.cy) +
+                                                         "\n0 0 1\n");
   WriteFileAtomically(dir / "depth-scale.txt", FormatExact(depth_scale) + "\n");
   for (size_t i = 0; i < frames.size(); ++i) {
     char stem[32];

@@ -67,7 +67,10 @@ bool ParseNumber(std::string_view token, T& value) {
       for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
       const bool negative = lower[0] == '-';
       const std::string body = negative || lower[0] == '+' ? lower.substr(1) : lower;
-      if (body == "nan" || body == "-nan") { value = std::numeric_limits<T>::quiet_NaN(); return true; }
+      if (body == "nan" || body == "-nan") {
+        value = std::numeric_limits<T>::quiet_NaN();
+        return true;
+      }
       if (body == "inf" || body == "infinity") {
         value = negative ? -std::numeric_limits<T>::infinity() : std::numeric_limits<T>::infinity();
         return true;

@@ -113,12 +113,30 @@ void WriteGeoTiff(const std::filesystem::path& file, const GeoRaster& r) {
   }
   const std::uint16_t epsg = r.epsg > 0 && r.epsg < 32767 ? static_cast<std::uint16_t>(r.epsg) : kUserDefined;
   const std::string citation = r.citation + "|";  // GeoTIFF ASCII params end each string with '|'
-  const std::vector<std::uint16_t> geokeys = {1, 1, 0, 5,  // version 1.1.0, 5 keys (sorted by id)
-                                              kGTModelType, 0, 1, kModelTypeProjected,
-                                              kGTRasterType, 0, 1, kRasterPixelIsArea,
-                                              kGTCitation, 34737, static_cast<std::uint16_t>(citation.size() - 1), 0,
-                                              kProjectedCSType, 0, 1, epsg,
-                                              kProjLinearUnits, 0, 1, unit};
+  const std::vector<std::uint16_t> geokeys = {1,
+                                              1,
+                                              0,
+                                              5,  // version 1.1.0, 5 keys (sorted by id)
+                                              kGTModelType,
+                                              0,
+                                              1,
+                                              kModelTypeProjected,
+                                              kGTRasterType,
+                                              0,
+                                              1,
+                                              kRasterPixelIsArea,
+                                              kGTCitation,
+                                              34737,
+                                              static_cast<std::uint16_t>(citation.size() - 1),
+                                              0,
+                                              kProjectedCSType,
+                                              0,
+                                              1,
+                                              epsg,
+                                              kProjLinearUnits,
+                                              0,
+                                              1,
+                                              unit};
   std::vector<Entry> entries = {
       Longs(256, {static_cast<std::uint32_t>(r.width)}),
       Longs(257, {static_cast<std::uint32_t>(r.height)}),
@@ -129,7 +147,7 @@ void WriteGeoTiff(const std::filesystem::path& file, const GeoRaster& r) {
       Shorts(277, {spp}),
       Longs(278, {rows_per_strip}),
       Longs(279, counts),
-      Shorts(284, {2}),  // planar
+      Shorts(284, {2}),                                 // planar
       Shorts(339, std::vector<std::uint16_t>(spp, 3)),  // IEEE float
       Doubles(33550, {r.pixel_size_x, r.pixel_size_y, 0.0}),
       Doubles(33922, {0.0, 0.0, 0.0, r.top_left_x, r.top_left_y, 0.0}),

@@ -18,9 +18,12 @@ class TiffFile {
     if (!in) throw Error(name_ + ": cannot open GeoTIFF");
     data_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     Require(data_.size() >= 8, name_ + ": too short for a TIFF file");
-    if (data_.compare(0, 2, "II") == 0) little_ = true;
-    else if (data_.compare(0, 2, "MM") == 0) little_ = false;
-    else throw Error(name_ + ": not a TIFF file (bad byte-order mark)");
+    if (data_.compare(0, 2, "II") == 0)
+      little_ = true;
+    else if (data_.compare(0, 2, "MM") == 0)
+      little_ = false;
+    else
+      throw Error(name_ + ": not a TIFF file (bad byte-order mark)");
     Require(U16(2) == 42, name_ + ": not a classic TIFF (BigTIFF is not supported)");
     const std::uint32_t ifd = U32(4);
     const std::uint16_t n = U16(ifd);
@@ -43,12 +46,29 @@ class TiffFile {
     for (std::uint32_t q = 0; q < t.count; ++q) {
       const size_t at = t.offset + q * TypeSize(t.type);
       switch (t.type) {
-        case 1: case 2: case 7: v[q] = static_cast<unsigned char>(data_[at]); break;
-        case 3: v[q] = U16(at); break;
-        case 4: v[q] = U32(at); break;
-        case 11: { const std::uint32_t u = U32(at); float f; std::memcpy(&f, &u, 4); v[q] = f; break; }
-        case 12: v[q] = F64(at); break;
-        default: throw Error(name_ + ": unsupported TIFF field type " + std::to_string(t.type));
+        case 1:
+        case 2:
+        case 7:
+          v[q] = static_cast<unsigned char>(data_[at]);
+          break;
+        case 3:
+          v[q] = U16(at);
+          break;
+        case 4:
+          v[q] = U32(at);
+          break;
+        case 11: {
+          const std::uint32_t u = U32(at);
+          float f;
+          std::memcpy(&f, &u, 4);
+          v[q] = f;
+          break;
+        }
+        case 12:
+          v[q] = F64(at);
+          break;
+        default:
+          throw Error(name_ + ": unsupported TIFF field type " + std::to_string(t.type));
       }
     }
     return v;
@@ -83,10 +103,20 @@ class TiffFile {
   };
   static size_t TypeSize(std::uint16_t type) {
     switch (type) {
-      case 3: case 8: return 2;
-      case 4: case 9: case 11: case 13: return 4;
-      case 5: case 10: case 12: return 8;
-      default: return 1;
+      case 3:
+      case 8:
+        return 2;
+      case 4:
+      case 9:
+      case 11:
+      case 13:
+        return 4;
+      case 5:
+      case 10:
+      case 12:
+        return 8;
+      default:
+        return 1;
     }
   }
   std::uint64_t Bytes(size_t at, int n) const {
@@ -115,9 +145,12 @@ class TiffFile {
 
 std::string UnitName(int code) {
   switch (code) {
-    case 9002: return "ft";
-    case 9003: return "us-ft";
-    default: return "m";
+    case 9002:
+      return "ft";
+    case 9003:
+      return "us-ft";
+    default:
+      return "m";
   }
 }
 
@@ -153,8 +186,10 @@ GeoRaster ReadGeoTiff(const std::filesystem::path& file) {
     tiff.Check(at, samples * 4);
     for (size_t q = 0; q < samples; ++q) {
       const float v = tiff.F32(at + 4 * q);
-      if (planar) r.bands[band][row0 * width + q] = v;
-      else r.bands[q % spp][row0 * width + q / spp] = v;
+      if (planar)
+        r.bands[band][row0 * width + q] = v;
+      else
+        r.bands[q % spp][row0 * width + q / spp] = v;
     }
   }
   const auto scale = tiff.Values(33550);

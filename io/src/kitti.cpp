@@ -38,7 +38,8 @@ std::optional<Pose> ReadCalibTr(const fs::path& file) {
 PointCloud ReadKittiScan(const fs::path& file) {
   const std::string bytes = detail::ReadFileBytes(file, "KITTI scan");
   if (bytes.size() % kRecordBytes != 0)
-    Fail(file, "KITTI scan size " + std::to_string(bytes.size()) + " bytes is not a multiple of 16 (x y z intensity float32)");
+    Fail(file, "KITTI scan size " + std::to_string(bytes.size()) +
+                   " bytes is not a multiple of 16 (x y z intensity float32)");
   PointCloud scan;
   const size_t n = bytes.size() / kRecordBytes;
   scan.points.reserve(n);
@@ -67,7 +68,8 @@ KittiLog ReadKittiLog(const fs::path& dir, const std::optional<fs::path>& poses_
   const fs::path scans_dir = fs::is_directory(dir / "velodyne") ? dir / "velodyne" : dir;
   KittiLog log;
   for (const auto& entry : fs::directory_iterator(scans_dir))
-    if (entry.is_regular_file() && detail::LowerExtension(entry.path()) == "bin") log.scan_paths.push_back(entry.path().string());
+    if (entry.is_regular_file() && detail::LowerExtension(entry.path()) == "bin")
+      log.scan_paths.push_back(entry.path().string());
   if (log.scan_paths.empty()) Fail(scans_dir, "no .bin scans (expected velodyne/NNNNNN.bin)");
   std::sort(log.scan_paths.begin(), log.scan_paths.end());
 

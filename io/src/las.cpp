@@ -24,7 +24,9 @@ std::string FixedString(const char* p, size_t n) {
 }
 
 bool HasGpsTime(int format) { return format == 1 || format >= 3; }
-bool HasRgb(int format) { return format == 2 || format == 3 || format == 5 || format == 7 || format == 8 || format == 10; }
+bool HasRgb(int format) {
+  return format == 2 || format == 3 || format == 5 || format == 7 || format == 8 || format == 10;
+}
 // Byte offset of RGB inside a record.
 int RgbOffset(int format) { return format == 2 ? 20 : format == 3 || format == 5 ? 28 : 30; }
 
@@ -109,7 +111,8 @@ LasCloud ReadLas(const fs::path& file, const LasReadConfig& config) {
     if (rgb) {
       const char* c = r + RgbOffset(h.point_format);
       // LAS colours are 16-bit; 8-bit writers leave the high byte zero, so scale by the observed range below.
-      cloud.colors[i] = Eigen::Vector3f(LoadAt<std::uint16_t>(c), LoadAt<std::uint16_t>(c + 2), LoadAt<std::uint16_t>(c + 4));
+      cloud.colors[i] =
+          Eigen::Vector3f(LoadAt<std::uint16_t>(c), LoadAt<std::uint16_t>(c + 2), LoadAt<std::uint16_t>(c + 4));
     }
   }
   if (rgb) {

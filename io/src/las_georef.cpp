@@ -37,7 +37,8 @@ std::optional<LasUnit> DirectChildUnit(const std::string& s, size_t open, size_t
     if (quoted) continue;
     if (s[i] == '[' || s[i] == '(') ++depth;
     if (s[i] == ']' || s[i] == ')') --depth;
-    if (depth != 1 || !std::isalpha(static_cast<unsigned char>(s[i])) || (i > 0 && std::isalpha(static_cast<unsigned char>(s[i - 1]))))
+    if (depth != 1 || !std::isalpha(static_cast<unsigned char>(s[i])) ||
+        (i > 0 && std::isalpha(static_cast<unsigned char>(s[i - 1]))))
       continue;
     for (const char* keyword : {"UNIT[", "LENGTHUNIT["}) {
       const size_t len = std::char_traits<char>::length(keyword);
@@ -58,11 +59,16 @@ std::optional<LasUnit> DirectChildUnit(const std::string& s, size_t open, size_t
 
 std::optional<LasUnit> UnitFromEpsg(int code) {
   switch (code) {
-    case 9001: return LasUnit{"metre", 1.0};
-    case 9002: return LasUnit{"foot", 0.3048};
-    case 9003: return LasUnit{"US survey foot", 1200.0 / 3937.0};
-    case 9036: return LasUnit{"kilometre", 1000.0};
-    default: return std::nullopt;
+    case 9001:
+      return LasUnit{"metre", 1.0};
+    case 9002:
+      return LasUnit{"foot", 0.3048};
+    case 9003:
+      return LasUnit{"US survey foot", 1200.0 / 3937.0};
+    case 9036:
+      return LasUnit{"kilometre", 1000.0};
+    default:
+      return std::nullopt;
   }
 }
 

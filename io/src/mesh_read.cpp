@@ -15,13 +15,16 @@ namespace fs = std::filesystem;
 using detail::Fail;
 
 // Appends the fan (c0, ci, ci+1) of one polygon after validating its indices.
-void AddPolygon(TriangleMesh& mesh, const std::vector<long long>& corners, const fs::path& file, const std::string& where) {
+void AddPolygon(TriangleMesh& mesh, const std::vector<long long>& corners, const fs::path& file,
+                const std::string& where) {
   if (corners.size() < 3) Fail(file, where + ": face has " + std::to_string(corners.size()) + " corners, need 3");
   const long long n = static_cast<long long>(mesh.vertices.size());
   for (long long c : corners)
-    if (c < 0 || c >= n) Fail(file, where + ": face index " + std::to_string(c) + " outside the " + std::to_string(n) + " vertices");
+    if (c < 0 || c >= n)
+      Fail(file, where + ": face index " + std::to_string(c) + " outside the " + std::to_string(n) + " vertices");
   for (size_t i = 1; i + 1 < corners.size(); ++i)
-    mesh.triangles.emplace_back(static_cast<int>(corners[0]), static_cast<int>(corners[i]), static_cast<int>(corners[i + 1]));
+    mesh.triangles.emplace_back(static_cast<int>(corners[0]), static_cast<int>(corners[i]),
+                                static_cast<int>(corners[i + 1]));
 }
 
 TriangleMesh ReadPlyMesh(const fs::path& file) {
@@ -34,8 +37,8 @@ TriangleMesh ReadPlyMesh(const fs::path& file) {
     if (e.name == "face" && e.Find("vertex_indices") < 0 && e.Find("vertex_index") >= 0) list_name = "vertex_index";
   }
   if (!has_vertex) Fail(file, "PLY has no vertex element with x y z");
-  const auto data = detail::ReadPlyBody(bytes, header,
-                                        {{"vertex", {"x", "y", "z", "nx", "ny", "nz"}, ""}, {"face", {}, list_name}}, file);
+  const auto data = detail::ReadPlyBody(
+      bytes, header, {{"vertex", {"x", "y", "z", "nx", "ny", "nz"}, ""}, {"face", {}, list_name}}, file);
   TriangleMesh mesh;
   const auto& v = data[0].scalars;
   const size_t n = v[0].size();
@@ -47,7 +50,8 @@ TriangleMesh ReadPlyMesh(const fs::path& file) {
   std::vector<long long> corners;
   for (size_t f = 0; f + 1 < faces.list_offsets.size(); ++f) {
     corners.clear();
-    for (size_t k = faces.list_offsets[f]; k < faces.list_offsets[f + 1]; ++k) corners.push_back(static_cast<long long>(faces.list_values[k]));
+    for (size_t k = faces.list_offsets[f]; k < faces.list_offsets[f + 1]; ++k)
+      corners.push_back(static_cast<long long>(faces.list_values[k]));
     AddPolygon(mesh, corners, file, "face " + std::to_string(f));
   }
   return mesh;
@@ -86,7 +90,8 @@ TriangleMesh ReadStl(const fs::path& file) {
       const char* r = bytes.data() + 84 + 50 * f + 12;  // skip the facet normal
       int idx[3];
       for (int c = 0; c < 3; ++c)
-        idx[c] = merger.Add(detail::LoadAt<float>(r + 12 * c), detail::LoadAt<float>(r + 12 * c + 4), detail::LoadAt<float>(r + 12 * c + 8));
+        idx[c] = merger.Add(detail::LoadAt<float>(r + 12 * c), detail::LoadAt<float>(r + 12 * c + 4),
+                            detail::LoadAt<float>(r + 12 * c + 8));
       mesh.triangles.emplace_back(idx[0], idx[1], idx[2]);
     }
     return mesh;
@@ -104,10 +109,12 @@ TriangleMesh ReadStl(const fs::path& file) {
       corners.clear();
     } else if (words[0] == "vertex") {
       if (!in_facet || words.size() != 4) Fail(file, where + ": malformed vertex line");
-      corners.push_back(merger.Add(detail::ParseOrFail<float>(words[1], file, where), detail::ParseOrFail<float>(words[2], file, where),
+      corners.push_back(merger.Add(detail::ParseOrFail<float>(words[1], file, where),
+                                   detail::ParseOrFail<float>(words[2], file, where),
                                    detail::ParseOrFail<float>(words[3], file, where)));
     } else if (words[0] == "endfacet") {
-      if (corners.size() != 3) Fail(file, where + ": facet has " + std::to_string(corners.size()) + " vertices, need 3");
+      if (corners.size() != 3)
+        Fail(file, where + ": facet has " + std::to_string(corners.size()) + " vertices, need 3");
       mesh.triangles.emplace_back(corners[0], corners[1], corners[2]);
       in_facet = false;
     }
@@ -128,7 +135,8 @@ TriangleMesh ReadObj(const fs::path& file) {
     const std::string where = "line " + std::to_string(lines.line_number());
     if (words[0] == "v") {
       if (words.size() < 4) Fail(file, where + ": vertex needs x y z");
-      mesh.vertices.emplace_back(detail::ParseOrFail<double>(words[1], file, where), detail::ParseOrFail<double>(words[2], file, where),
+      mesh.vertices.emplace_back(detail::ParseOrFail<double>(words[1], file, where),
+                                 detail::ParseOrFail<double>(words[2], file, where),
                                  detail::ParseOrFail<double>(words[3], file, where));
     } else if (words[0] == "f") {
       corners.clear();

@@ -106,12 +106,14 @@ PcdHeader ParseHeader(const std::string& bytes, const fs::path& file) {
       Fail(file, "bad PCD header: field '" + f.name + "' has TYPE " + std::string(types[i]) + " SIZE " +
                      std::string(sizes[i]));
     if (!counts.empty()) f.count = detail::ParseOrFail<int>(counts[i], file, "COUNT");
-    if (f.count < 1 || f.count > 100000) Fail(file, "bad PCD header: field '" + f.name + "' has COUNT " + std::to_string(f.count));
+    if (f.count < 1 || f.count > 100000)
+      Fail(file, "bad PCD header: field '" + f.name + "' has COUNT " + std::to_string(f.count));
     f.offset = h.point_size;
     h.point_size += static_cast<size_t>(f.type.size) * f.count;
     h.values_per_point += static_cast<size_t>(f.count);
   }
-  if (h.point_size > (1u << 20)) Fail(file, "bad PCD header: absurd point size " + std::to_string(h.point_size) + " bytes");
+  if (h.point_size > (1u << 20))
+    Fail(file, "bad PCD header: absurd point size " + std::to_string(h.point_size) + " bytes");
   if (h.width < 0 || h.height < 1) Fail(file, "bad PCD header: WIDTH and HEIGHT are required and must be positive");
   constexpr long long kMaxSide = 1LL << 31, kMaxPoints = 1LL << 36;  // far beyond any real scan; avoids overflow
   if (h.width > kMaxSide || h.height > kMaxSide || h.points > kMaxPoints)
@@ -119,8 +121,8 @@ PcdHeader ParseHeader(const std::string& bytes, const fs::path& file) {
                    std::to_string(h.height) + "/" + std::to_string(h.points));
   if (h.points < 0) h.points = h.width * h.height;  // POINTS is optional in v0.7
   if (h.points != h.width * h.height)
-    Fail(file, "bad PCD header: POINTS " + std::to_string(h.points) + " != WIDTH x HEIGHT " +
-                   std::to_string(h.width) + " x " + std::to_string(h.height));
+    Fail(file, "bad PCD header: POINTS " + std::to_string(h.points) + " != WIDTH x HEIGHT " + std::to_string(h.width) +
+                   " x " + std::to_string(h.height));
   return h;
 }
 
@@ -140,7 +142,7 @@ PointCloudRead ReadPcd(const fs::path& file) {
   const size_t remaining = bytes.size() - h.data_offset;
 
   // Accessors for field f (component 0) of point i, one set per DATA kind.
-  std::vector<double> ascii;   // values_per_point doubles per point
+  std::vector<double> ascii;  // values_per_point doubles per point
   std::vector<size_t> ascii_offset(h.fields.size());
   std::unique_ptr<char[]> decompressed;  // structure of arrays (uninitialised: LZF writes every byte)
   const char* records = nullptr;
@@ -173,7 +175,8 @@ PointCloudRead ReadPcd(const fs::path& file) {
       Fail(file, "truncated PCD: compressed block of " + std::to_string(compressed) + " bytes, file has " +
                      std::to_string(remaining - 8));
     // LZF expands at most ~88x (264-byte references from 3-byte tokens).
-    if (uncompressed > static_cast<std::uint64_t>(compressed) * 100 + 64) Fail(file, "corrupt PCD: implausible compression ratio");
+    if (uncompressed > static_cast<std::uint64_t>(compressed) * 100 + 64)
+      Fail(file, "corrupt PCD: implausible compression ratio");
     std::string error;
     decompressed.reset(new char[uncompressed]);
     if (!detail::LzfDecompress(bytes.data() + h.data_offset + 8, compressed, decompressed.get(), uncompressed, error))
@@ -187,7 +190,8 @@ PointCloudRead ReadPcd(const fs::path& file) {
     const PcdField& field = h.fields[f];
     if (!ascii.empty()) return ascii[i * h.values_per_point + ascii_offset[f]];
     if (records) return detail::LoadScalar(records + i * h.point_size + field.offset, field.type, false);
-    return detail::LoadScalar(decompressed.get() + soa_offset[f] + i * field.type.size * field.count, field.type, false);
+    return detail::LoadScalar(decompressed.get() + soa_offset[f] + i * field.type.size * field.count, field.type,
+                              false);
   };
   auto bits = [&](size_t i, int f) -> std::uint32_t {
     if (!ascii.empty()) {
@@ -254,8 +258,10 @@ void WritePcd(const fs::path& file, const PointCloud& cloud, const CloudWriteCon
   out.PutText(header);
   for (size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
-      if (config.float64_coordinates) out.Put(cloud.points[i][a]);
-      else out.Put(static_cast<float>(cloud.points[i][a]));
+      if (config.float64_coordinates)
+        out.Put(cloud.points[i][a]);
+      else
+        out.Put(static_cast<float>(cloud.points[i][a]));
     }
     if (normals)
       for (int a = 0; a < 3; ++a) out.Put(static_cast<float>(cloud.normals[i][a]));

@@ -43,8 +43,8 @@ PointCloudRead ReadPly(const fs::path& file) {
   cloud.points.reserve(vertex->count);
   for (size_t i = 0; i < vertex->count; ++i) {
     const Eigen::Vector3d p(data.scalars[0][i], data.scalars[1][i], data.scalars[2][i]);
-    const Eigen::Vector3d n = normals ? Eigen::Vector3d(data.scalars[3][i], data.scalars[4][i], data.scalars[5][i])
-                                      : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d n =
+        normals ? Eigen::Vector3d(data.scalars[3][i], data.scalars[4][i], data.scalars[5][i]) : Eigen::Vector3d::Zero();
     if (!p.allFinite() || !n.allFinite()) {
       ++result.info.dropped_non_finite;
       continue;
@@ -68,7 +68,8 @@ void WritePointCloudPly(const fs::path& file, const PointCloud& cloud, const Clo
   const bool normals = !cloud.normals.empty(), colors = !cloud.colors.empty();
   const std::string coord = config.float64_coordinates ? "double" : "float";
   std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by voxfuse\nelement vertex " +
-                       std::to_string(n) + "\nproperty " + coord + " x\nproperty " + coord + " y\nproperty " + coord + " z\n";
+                       std::to_string(n) + "\nproperty " + coord + " x\nproperty " + coord + " y\nproperty " + coord +
+                       " z\n";
   if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   header += "end_header\n";
@@ -77,8 +78,10 @@ void WritePointCloudPly(const fs::path& file, const PointCloud& cloud, const Clo
   out.PutText(header);
   for (size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
-      if (config.float64_coordinates) out.Put(cloud.points[i][a]);
-      else out.Put(static_cast<float>(cloud.points[i][a]));
+      if (config.float64_coordinates)
+        out.Put(cloud.points[i][a]);
+      else
+        out.Put(static_cast<float>(cloud.points[i][a]));
     }
     if (normals)
       for (int a = 0; a < 3; ++a) out.Put(static_cast<float>(cloud.normals[i][a]));

@@ -6,13 +6,16 @@ namespace voxfuse::io::detail {
 namespace {
 
 bool ParsePlyType(std::string_view name, ScalarType& type) {
-  struct Entry { const char* name; ScalarType type; };
+  struct Entry {
+    const char* name;
+    ScalarType type;
+  };
   static const Entry kTypes[] = {
-      {"char", {ScalarType::kInt, 1}},    {"int8", {ScalarType::kInt, 1}},     {"uchar", {ScalarType::kUInt, 1}},
-      {"uint8", {ScalarType::kUInt, 1}},  {"short", {ScalarType::kInt, 2}},    {"int16", {ScalarType::kInt, 2}},
-      {"ushort", {ScalarType::kUInt, 2}}, {"uint16", {ScalarType::kUInt, 2}},  {"int", {ScalarType::kInt, 4}},
-      {"int32", {ScalarType::kInt, 4}},   {"uint", {ScalarType::kUInt, 4}},    {"uint32", {ScalarType::kUInt, 4}},
-      {"float", {ScalarType::kFloat, 4}}, {"float32", {ScalarType::kFloat, 4}}, {"double", {ScalarType::kFloat, 8}},
+      {"char", {ScalarType::kInt, 1}},     {"int8", {ScalarType::kInt, 1}},      {"uchar", {ScalarType::kUInt, 1}},
+      {"uint8", {ScalarType::kUInt, 1}},   {"short", {ScalarType::kInt, 2}},     {"int16", {ScalarType::kInt, 2}},
+      {"ushort", {ScalarType::kUInt, 2}},  {"uint16", {ScalarType::kUInt, 2}},   {"int", {ScalarType::kInt, 4}},
+      {"int32", {ScalarType::kInt, 4}},    {"uint", {ScalarType::kUInt, 4}},     {"uint32", {ScalarType::kUInt, 4}},
+      {"float", {ScalarType::kFloat, 4}},  {"float32", {ScalarType::kFloat, 4}}, {"double", {ScalarType::kFloat, 8}},
       {"float64", {ScalarType::kFloat, 8}}};
   for (const auto& e : kTypes)
     if (name == e.name) return type = e.type, true;
@@ -28,7 +31,9 @@ int PlyElement::Find(const std::string& property) const {
 }
 
 std::string PlyHeader::FormatName() const {
-  return format == kAscii ? "ply ascii" : format == kBinaryLittleEndian ? "ply binary_little_endian" : "ply binary_big_endian";
+  return format == kAscii                ? "ply ascii"
+         : format == kBinaryLittleEndian ? "ply binary_little_endian"
+                                         : "ply binary_big_endian";
 }
 
 PlyHeader ParsePlyHeader(const std::string& bytes, const std::filesystem::path& file) {
@@ -46,10 +51,14 @@ PlyHeader ParsePlyHeader(const std::string& bytes, const std::filesystem::path& 
     if (words[0] == "comment" || words[0] == "obj_info") continue;
     if (words[0] == "format") {
       if (words.size() < 2) Fail(file, where + ": format line needs a format");
-      if (words[1] == "ascii") h.format = PlyHeader::kAscii;
-      else if (words[1] == "binary_little_endian") h.format = PlyHeader::kBinaryLittleEndian;
-      else if (words[1] == "binary_big_endian") h.format = PlyHeader::kBinaryBigEndian;
-      else Fail(file, where + ": unknown format '" + std::string(words[1]) + "'");
+      if (words[1] == "ascii")
+        h.format = PlyHeader::kAscii;
+      else if (words[1] == "binary_little_endian")
+        h.format = PlyHeader::kBinaryLittleEndian;
+      else if (words[1] == "binary_big_endian")
+        h.format = PlyHeader::kBinaryBigEndian;
+      else
+        Fail(file, where + ": unknown format '" + std::string(words[1]) + "'");
       have_format = true;
     } else if (words[0] == "element") {
       if (words.size() != 3) Fail(file, where + ": expected 'element <name> <count>'");
@@ -62,11 +71,13 @@ PlyHeader ParsePlyHeader(const std::string& bytes, const std::filesystem::path& 
       PlyProperty p;
       if (words.size() == 5 && words[1] == "list") {
         p.is_list = true;
-        if (!ParsePlyType(words[2], p.count_type) || p.count_type.kind == ScalarType::kFloat || !ParsePlyType(words[3], p.type))
+        if (!ParsePlyType(words[2], p.count_type) || p.count_type.kind == ScalarType::kFloat ||
+            !ParsePlyType(words[3], p.type))
           Fail(file, where + ": bad list property types");
         p.name = std::string(words[4]);
       } else if (words.size() == 3) {
-        if (!ParsePlyType(words[1], p.type)) Fail(file, where + ": unknown property type '" + std::string(words[1]) + "'");
+        if (!ParsePlyType(words[1], p.type))
+          Fail(file, where + ": unknown property type '" + std::string(words[1]) + "'");
         p.name = std::string(words[2]);
       } else {
         Fail(file, where + ": malformed property line");
@@ -101,7 +112,8 @@ std::vector<PlyElementData> ReadPlyBody(const std::string& bytes, const PlyHeade
       fixed_size = fixed_size && !e.properties[p].is_list;
       record += static_cast<size_t>(e.properties[p].type.size);
     }
-    const size_t remaining = bytes.size() - std::min(bytes.size(), ascii ? static_cast<size_t>(scanner.position() - bytes.data()) : pos);
+    const size_t remaining =
+        bytes.size() - std::min(bytes.size(), ascii ? static_cast<size_t>(scanner.position() - bytes.data()) : pos);
     // Each item takes at least one byte (binary) or one character (ascii) per property: reject absurd counts.
     const size_t min_item = std::max<size_t>(1, (!ascii && fixed_size) ? record : e.properties.size());
     if (e.count > remaining / min_item && e.count > 0)
@@ -139,20 +151,25 @@ std::vector<PlyElementData> ReadPlyBody(const std::string& bytes, const PlyHeade
           if (ascii) {
             if (!scanner.Next(count)) Fail(file, "truncated PLY: element '" + e.name + "' item " + std::to_string(i));
           } else {
-            if (pos + prop.count_type.size > bytes.size()) Fail(file, "truncated PLY: element '" + e.name + "' item " + std::to_string(i));
+            if (pos + prop.count_type.size > bytes.size())
+              Fail(file, "truncated PLY: element '" + e.name + "' item " + std::to_string(i));
             count = LoadScalar(bytes.data() + pos, prop.count_type, swap);
             pos += prop.count_type.size;
           }
-          if (!(count >= 0.0) || count > 1e6) Fail(file, "corrupt PLY: list length " + std::to_string(count) + " in element '" + e.name + "'");
+          if (!(count >= 0.0) || count > 1e6)
+            Fail(file, "corrupt PLY: list length " + std::to_string(count) + " in element '" + e.name + "'");
           items = static_cast<size_t>(count);
         }
         for (size_t k = 0; k < items; ++k) {
           double v = 0.0;
           if (ascii) {
-            if (!scanner.Next(v)) Fail(file, "truncated or malformed ascii PLY: element '" + e.name + "' item " + std::to_string(i) + " of " + std::to_string(e.count));
+            if (!scanner.Next(v))
+              Fail(file, "truncated or malformed ascii PLY: element '" + e.name + "' item " + std::to_string(i) +
+                             " of " + std::to_string(e.count));
           } else {
             if (pos + prop.type.size > bytes.size())
-              Fail(file, "truncated PLY: element '" + e.name + "' item " + std::to_string(i) + " of " + std::to_string(e.count));
+              Fail(file, "truncated PLY: element '" + e.name + "' item " + std::to_string(i) + " of " +
+                             std::to_string(e.count));
             v = LoadScalar(bytes.data() + pos, prop.type, swap);
             pos += prop.type.size;
           }

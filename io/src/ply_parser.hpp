@@ -11,9 +11,9 @@ namespace voxfuse::io::detail {
 
 struct PlyProperty {
   std::string name;
-  ScalarType type;             ///< value type (list items for lists)
+  ScalarType type;  ///< value type (list items for lists)
   bool is_list = false;
-  ScalarType count_type;       ///< list length type
+  ScalarType count_type;  ///< list length type
 };
 
 struct PlyElement {

@@ -10,7 +10,9 @@ namespace voxfuse::io::detail {
 struct ScalarType {
   enum Kind { kInt, kUInt, kFloat } kind = kFloat;
   int size = 4;  ///< bytes: 1, 2, 4 or 8 (float: 4 or 8)
-  bool Valid() const { return (kind == kFloat) ? (size == 4 || size == 8) : (size == 1 || size == 2 || size == 4 || size == 8); }
+  bool Valid() const {
+    return (kind == kFloat) ? (size == 4 || size == 8) : (size == 1 || size == 2 || size == 4 || size == 8);
+  }
 };
 
 /// Value at `p` as double; `swap` for big-endian data on this little-endian host.
@@ -21,20 +23,29 @@ inline double LoadScalar(const char* p, ScalarType type, bool swap) {
     return static_cast<double>(swap ? ByteSwapped(v) : v);
   };
   switch (type.kind) {
-    case ScalarType::kFloat: return type.size == 4 ? get(float{}) : get(double{});
+    case ScalarType::kFloat:
+      return type.size == 4 ? get(float{}) : get(double{});
     case ScalarType::kInt:
       switch (type.size) {
-        case 1: return get(std::int8_t{});
-        case 2: return get(std::int16_t{});
-        case 4: return get(std::int32_t{});
-        default: return get(std::int64_t{});
+        case 1:
+          return get(std::int8_t{});
+        case 2:
+          return get(std::int16_t{});
+        case 4:
+          return get(std::int32_t{});
+        default:
+          return get(std::int64_t{});
       }
     case ScalarType::kUInt:
       switch (type.size) {
-        case 1: return get(std::uint8_t{});
-        case 2: return get(std::uint16_t{});
-        case 4: return get(std::uint32_t{});
-        default: return get(std::uint64_t{});
+        case 1:
+          return get(std::uint8_t{});
+        case 2:
+          return get(std::uint16_t{});
+        case 4:
+          return get(std::uint32_t{});
+        default:
+          return get(std::uint64_t{});
       }
   }
   return 0.0;
@@ -49,7 +60,8 @@ inline std::uint32_t LoadBits32(const char* p, bool swap) {
 /// Packed 0x00RRGGBB -> RGB in [0, 1].
 inline Eigen::Vector3f UnpackRgb(std::uint32_t rgb) {
   return Eigen::Vector3f(static_cast<float>((rgb >> 16) & 0xffu), static_cast<float>((rgb >> 8) & 0xffu),
-                         static_cast<float>(rgb & 0xffu)) / 255.0f;
+                         static_cast<float>(rgb & 0xffu)) /
+         255.0f;
 }
 
 inline std::uint32_t PackRgb(const Eigen::Vector3f& c) {

@@ -54,7 +54,8 @@ Trajectory ReadTumTrajectory(const fs::path& file) {
   Trajectory trajectory;
   ForEachNumberLine(file, "TUM trajectory", 8, [&](const double* v, const std::string& where) {
     trajectory.timestamps.push_back(v[0]);
-    trajectory.poses.push_back(detail::PoseFromTranslationQuaternion(v[1], v[2], v[3], v[4], v[5], v[6], v[7], file, where));
+    trajectory.poses.push_back(
+        detail::PoseFromTranslationQuaternion(v[1], v[2], v[3], v[4], v[5], v[6], v[7], file, where));
   });
   return trajectory;
 }
@@ -66,7 +67,8 @@ void WriteTumTrajectory(const fs::path& file, const Trajectory& trajectory) {
     const Pose& pose = trajectory.poses[i];
     const Eigen::Quaterniond q(pose.rotation());
     const Eigen::Vector3d t = pose.translation();
-    for (double v : {trajectory.timestamps[i], t.x(), t.y(), t.z(), q.x(), q.y(), q.z()}) out += detail::FormatExact(v) + " ";
+    for (double v : {trajectory.timestamps[i], t.x(), t.y(), t.z(), q.x(), q.y(), q.z()})
+      out += detail::FormatExact(v) + " ";
     out += detail::FormatExact(q.w()) + "\n";
   }
   WriteFileAtomically(file, out);
@@ -93,7 +95,8 @@ Pose ReadPoseMatrix(const fs::path& file) {
   detail::NumberScanner scanner(text, 0);
   double v = 0.0;
   while (!scanner.AtEnd()) {
-    if (!scanner.Next(v)) Fail(file, "pose matrix contains a non-number after " + std::to_string(values.size()) + " values");
+    if (!scanner.Next(v))
+      Fail(file, "pose matrix contains a non-number after " + std::to_string(values.size()) + " values");
     values.push_back(v);
     if (values.size() > 16) break;
   }

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 using detail::Fail;
 
 constexpr const char* kPackedName = "tsdf_weight";  // voxfuse 0.2: one Int32 grid (VoxelCodec)
-constexpr const char* kTsdfName = "tsdf";            // voxfuse 0.1: float TSDF + float weight grids
+constexpr const char* kTsdfName = "tsdf";           // voxfuse 0.1: float TSDF + float weight grids
 constexpr const char* kWeightName = "weight";
 constexpr const char* kColorName = "color";
 
@@ -40,7 +40,8 @@ std::string NowIso8601Utc() {
 template <typename MetaT, typename ValueT>
 ValueT RequireMeta(const openvdb::MetaMap& meta, const char* name, const fs::path& file) {
   const auto value = meta.getMetadata<MetaT>(name);
-  if (!value) Fail(file, std::string("not a voxfuse map: file metadata '") + name + "' is missing or has the wrong type");
+  if (!value)
+    Fail(file, std::string("not a voxfuse map: file metadata '") + name + "' is missing or has the wrong type");
   return value->value();
 }
 
@@ -61,8 +62,8 @@ VolumeConfig ConfigFromMeta(const openvdb::MetaMap& meta, const fs::path& file) 
   config.truncation_m = RequireMeta<openvdb::DoubleMetadata, double>(meta, "truncation_m", file);
   config.units = RequireMeta<openvdb::StringMetadata, std::string>(meta, "units", file);
   if (!(config.voxel_size_m > 0.0) || !(config.truncation_m > 0.0))
-    Fail(file, "voxel_size_m and truncation_m must be positive, got " + std::to_string(config.voxel_size_m) +
-                   " and " + std::to_string(config.truncation_m));
+    Fail(file, "voxel_size_m and truncation_m must be positive, got " + std::to_string(config.voxel_size_m) + " and " +
+                   std::to_string(config.truncation_m));
   return config;
 }
 
@@ -74,7 +75,8 @@ std::string OptionalString(const openvdb::MetaMap& meta, const char* name) {
 // A map written before the compact grid: float TSDF and weight grids of one topology, packed on load.
 Volume::Grid::Ptr PackLegacyGrids(const VolumeConfig& config, const openvdb::FloatGrid& tsdf,
                                   const openvdb::FloatGrid& weight, const fs::path& file) {
-  if (tsdf.transform() != weight.transform()) Fail(file, "inconsistent map: tsdf and weight grids have different transforms");
+  if (tsdf.transform() != weight.transform())
+    Fail(file, "inconsistent map: tsdf and weight grids have different transforms");
   Volume empty(config);
   const VoxelCodec& codec = empty.codec();
   auto grid = Volume::Grid::create(empty.grid().background());

@@ -108,7 +108,8 @@ std::vector<Hypothesis> Hypothesise(const Features& model, const Features& scene
   const auto corr = MatchDescriptors(model.View(), scene.View(), WithThreads(config.match, threads));
   stats.correspondences = corr.size();
   stats.seconds_match = Lap(clock);
-  auto groups = GroupGeometricConsistency(model.keypoints, scene.keypoints, corr, WithThreads(config.grouping, threads));
+  auto groups =
+      GroupGeometricConsistency(model.keypoints, scene.keypoints, corr, WithThreads(config.grouping, threads));
   stats.groups = groups.size();
   if (config.max_groups > 0 && groups.size() > config.max_groups) {
     std::stable_sort(groups.begin(), groups.end(), [](const CorrespondenceGroup& a, const CorrespondenceGroup& b) {
@@ -189,9 +190,10 @@ std::vector<Instance> RefineAndVerify(const DetectionScene& scene, const PointCl
     const Hypothesis& h = hyps[k];
     Pose T = h.T_scene_model;
     if (config.refine) {
-      const auto r = scene.volume ? RegisterToSdf(*scene.volume, model.points, T,
-                                                  WithThreads(config.sdf_refinement, inner_threads))
-                                  : IcpPointToPlane(icp_source, surface, scene_tree, T, WithThreads(icp_cfg, inner_threads));
+      const auto r =
+          scene.volume
+              ? RegisterToSdf(*scene.volume, model.points, T, WithThreads(config.sdf_refinement, inner_threads))
+              : IcpPointToPlane(icp_source, surface, scene_tree, T, WithThreads(icp_cfg, inner_threads));
       if (r.points_used > 0) T = r.T_target_source;
     }
     Instance inst = ScoreInstance(scene, scene.volume ? nullptr : &scene_tree, model.points, T,

@@ -110,7 +110,8 @@ RegistrationResult GlobalRegistration(const PointCloud& source_in, const PointCl
 }
 
 GlobalRegistrationConfig GlobalRegistrationConfigForResolution(double resolution_m) {
-  Require(std::isfinite(resolution_m) && resolution_m > 0, "GlobalRegistrationConfigForResolution: resolution must be positive");
+  Require(std::isfinite(resolution_m) && resolution_m > 0,
+          "GlobalRegistrationConfigForResolution: resolution must be positive");
   GlobalRegistrationConfig c;
   c.voxel_m = resolution_m;
   c.normals.radius_m = 2.5 * resolution_m;

@@ -57,7 +57,9 @@ std::vector<int> UniformSampling(const PointCloud& cloud, const UniformSamplingC
   const double inv = 1.0 / config.voxel_size_m;
   // 21 bits per axis: cells within +-2^20 voxels of the origin.
   auto key = [](const Eigen::Vector3d& cell) {
-    auto part = [](double c) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(c) + (1 << 20)) & 0x1FFFFF; };
+    auto part = [](double c) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(c) + (1 << 20)) & 0x1FFFFF;
+    };
     return (part(cell.x()) << 42) | (part(cell.y()) << 21) | part(cell.z());
   };
   std::unordered_map<std::uint64_t, Best> cells;
@@ -81,10 +83,14 @@ std::vector<int> UniformSampling(const PointCloud& cloud, const UniformSamplingC
 
 std::vector<int> DetectKeypoints(const PointCloud& cloud, const KeypointConfig& config) {
   switch (config.method) {
-    case KeypointMethod::kUniform: return UniformSampling(cloud, config.uniform);
-    case KeypointMethod::kIss: return Iss(cloud, config.iss);
-    case KeypointMethod::kHarris: return Harris3D(cloud, config.harris);
-    case KeypointMethod::kSift: return Sift3D(cloud, config.sift);
+    case KeypointMethod::kUniform:
+      return UniformSampling(cloud, config.uniform);
+    case KeypointMethod::kIss:
+      return Iss(cloud, config.iss);
+    case KeypointMethod::kHarris:
+      return Harris3D(cloud, config.harris);
+    case KeypointMethod::kSift:
+      return Sift3D(cloud, config.sift);
   }
   throw Error("DetectKeypoints: unknown keypoint method");
 }
@@ -99,10 +105,14 @@ KeypointMethod ParseKeypointMethod(const std::string& name) {
 
 std::string ToString(KeypointMethod method) {
   switch (method) {
-    case KeypointMethod::kUniform: return "uniform";
-    case KeypointMethod::kIss: return "iss";
-    case KeypointMethod::kHarris: return "harris";
-    case KeypointMethod::kSift: return "sift";
+    case KeypointMethod::kUniform:
+      return "uniform";
+    case KeypointMethod::kIss:
+      return "iss";
+    case KeypointMethod::kHarris:
+      return "harris";
+    case KeypointMethod::kSift:
+      return "sift";
   }
   return "unknown";
 }

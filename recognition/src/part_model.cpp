@@ -19,7 +19,8 @@ PointCloud SampleMeshSurface(const TriangleMesh& mesh, const MeshSamplingConfig&
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Eigen::Vector3i& f = mesh.triangles[t];
     Require(f.minCoeff() >= 0 && f.maxCoeff() < nv, "SampleMeshSurface: triangle vertex index out of range");
-    const double a = 0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]).norm();
+    const double a =
+        0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]).norm();
     if (!(a > 0.0) || !std::isfinite(a)) continue;
     area += a;
     cumulative.push_back(area);

@@ -39,8 +39,7 @@ struct Hypothesis {
 }  // namespace
 
 std::optional<Pose> FitRigidTransform(const std::vector<Eigen::Vector3d>& source,
-                                      const std::vector<Eigen::Vector3d>& target,
-                                      const std::vector<double>& weights) {
+                                      const std::vector<Eigen::Vector3d>& target, const std::vector<double>& weights) {
   Require(source.size() == target.size(), "FitRigidTransform: source and target sizes differ");
   Require(weights.empty() || weights.size() == source.size(), "FitRigidTransform: weights size differs");
   if (source.size() < 3) return std::nullopt;

@@ -20,11 +20,11 @@
 namespace voxfuse::recognition {
 namespace {
 
-constexpr int kCosineSteps = 10;               // cosine range [-1, 1] split into 10 steps ...
-constexpr int kSlots = kCosineSteps + 1;       // ... held in 11 slots per volume
+constexpr int kCosineSteps = 10;          // cosine range [-1, 1] split into 10 steps ...
+constexpr int kSlots = kCosineSteps + 1;  // ... held in 11 slots per volume
 constexpr int kVolumes = 32;
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kSector = kPi / 4.0;          // azimuth sector span (8 sectors)
+constexpr double kSector = kPi / 4.0;  // azimuth sector span (8 sectors)
 
 struct Neighbour {
   Eigen::Vector3d offset;  // p - keypoint

@@ -75,7 +75,8 @@ Instance Score(const Volume* volume, const KdTree* scene_tree, const std::vector
   const double total = std::max<double>(1.0, static_cast<double>(model.size()));
   inst.surface_fraction = static_cast<double>(near) / total;
   inst.free_space_fraction = static_cast<double>(free_count) / total;
-  inst.verified = near > 0 && inst.score <= config.max_score_m && inst.surface_fraction >= config.min_surface_fraction &&
+  inst.verified = near > 0 && inst.score <= config.max_score_m &&
+                  inst.surface_fraction >= config.min_surface_fraction &&
                   inst.free_space_fraction <= config.max_free_space_fraction;
   return inst;
 }

@@ -32,10 +32,10 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m) {
   for (size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3d& p = cloud.points[i];
     if (!p.allFinite()) continue;
-    keyed.push_back({Key{static_cast<long long>(std::floor(p.x() / voxel_m)),
-                         static_cast<long long>(std::floor(p.y() / voxel_m)),
-                         static_cast<long long>(std::floor(p.z() / voxel_m))},
-                     i});
+    keyed.push_back(
+        {Key{static_cast<long long>(std::floor(p.x() / voxel_m)), static_cast<long long>(std::floor(p.y() / voxel_m)),
+             static_cast<long long>(std::floor(p.z() / voxel_m))},
+         i});
   }
   std::sort(keyed.begin(), keyed.end());
   PointCloud out;

@@ -19,11 +19,11 @@ namespace {
 void Validate(const IcpConfig& c, bool set) {
   const double max = c.max_correspondence_distance_m, final = c.final_correspondence_distance_m;
   Require(std::isfinite(max) && (set ? max > 0.0 : max >= 0.0),
-          set ? "IcpConfig.max_correspondence_distance_m must be positive" :
-                "IcpConfig.max_correspondence_distance_m must be positive (or 0 = derive)");
+          set ? "IcpConfig.max_correspondence_distance_m must be positive"
+              : "IcpConfig.max_correspondence_distance_m must be positive (or 0 = derive)");
   Require(std::isfinite(final) && (set ? final > 0.0 : final >= 0.0),
-          set ? "IcpConfig.final_correspondence_distance_m must be positive" :
-                "IcpConfig.final_correspondence_distance_m must be positive (or 0 = derive)");
+          set ? "IcpConfig.final_correspondence_distance_m must be positive"
+              : "IcpConfig.final_correspondence_distance_m must be positive (or 0 = derive)");
   Require(max == 0.0 || final <= max,
           "IcpConfig.final_correspondence_distance_m must be <= max_correspondence_distance_m");
   Require(c.max_iterations > 0, "IcpConfig.max_iterations must be positive");
@@ -148,8 +148,8 @@ class LazyPlanes {
       }
     if (todo_.empty()) return;
     const double radius = config_.normal_radius_m;
-    const Eigen::Vector3d viewpoint = target_.T_cloud_sensor ? Eigen::Vector3d(target_.T_cloud_sensor->translation())
-                                                             : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d viewpoint =
+        target_.T_cloud_sensor ? Eigen::Vector3d(target_.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
     const int threads = ThreadCount(config_.num_threads);
 #pragma omp parallel num_threads(threads) if (threads > 1 && todo_.size() > 256)
     {
@@ -224,7 +224,8 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
     // Coarse stages only need to bring the next stage into its basin: their thresholds grow with the distance.
     const double relax = distance / final_distance;
     // ... and use every stride-th source point (coarse-to-fine over points too); the last stages use all.
-    const size_t stride = static_cast<size_t>(std::clamp(static_cast<int>(config.coarse_stride_per_relax * relax), 1, 8));
+    const size_t stride =
+        static_cast<size_t>(std::clamp(static_cast<int>(config.coarse_stride_per_relax * relax), 1, 8));
     const size_t count = (src.size() + stride - 1) / stride;
     matches.assign(count, -1);
     converged = false;
@@ -268,8 +269,8 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
 
 }  // namespace
 
-RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpPointToPointConfig& config_in) {
+RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
+                                   const IcpPointToPointConfig& config_in) {
   Validate(config_in);
   IcpPointToPointConfig config = config_in;
   if (config.min_range_m > 0.0) {
@@ -285,26 +286,26 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
   }
   const KdTree tree(target.points);
   const SourcePoints src = PrepareSource(source, config, nullptr);
-  return RunIcp(src.points, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
-                [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
-                  const Eigen::Vector3d q = T * src.points[i];
-                  const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
-                  const double w = kernel.Weight(e.norm());
-                  // Three rows (one per axis), r_a = e_a with Jacobian e_a^T [I, -[q]x]; statistics below use
-                  // the Euclidean distance, so they are corrected after the rows are added.
-                  const size_t rows = system.rows;
-                  const double abs_before = system.sum_abs_residual, sq_before = system.sum_sq_residual;
-                  for (int a = 0; a < 3; ++a)
-                    system.AddRow(PointJacobianRow(Eigen::Vector3d::Unit(a), q), e[a], w);
-                  system.rows = rows + 3;
-                  system.sum_abs_residual = abs_before + e.norm();
-                  system.sum_sq_residual = sq_before + e.squaredNorm();
-                  return true;
-                });
+  return RunIcp(
+      src.points, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
+      [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+        const Eigen::Vector3d q = T * src.points[i];
+        const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
+        const double w = kernel.Weight(e.norm());
+        // Three rows (one per axis), r_a = e_a with Jacobian e_a^T [I, -[q]x]; statistics below use
+        // the Euclidean distance, so they are corrected after the rows are added.
+        const size_t rows = system.rows;
+        const double abs_before = system.sum_abs_residual, sq_before = system.sum_sq_residual;
+        for (int a = 0; a < 3; ++a) system.AddRow(PointJacobianRow(Eigen::Vector3d::Unit(a), q), e[a], w);
+        system.rows = rows + 3;
+        system.sum_abs_residual = abs_before + e.norm();
+        system.sum_sq_residual = sq_before + e.squaredNorm();
+        return true;
+      });
 }
 
-RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpPointToPlaneConfig& config_in) {
+RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
+                                   const IcpPointToPlaneConfig& config_in) {
   Validate(config_in);
   IcpPointToPlaneConfig config = config_in;
   if (config.min_range_m > 0.0) {
@@ -324,36 +325,35 @@ RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& t
   const bool source_planes = objective != PlaneObjective::kPointToPlane;
   const SourcePoints src = PrepareSource(source, config, source_planes ? &config : nullptr);
   const auto prepare = [&](const std::vector<int>& matches) { planes.Prepare(matches); };
-  return RunIcp(
-      src.points, target, tree, T_target_source_init, config, prepare,
-      [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
-        const detail::LocalPlane& pt = planes[j];
-        if (!pt.valid) return false;  // no plane could be estimated there
-        const Eigen::Vector3d q = T * src.points[i];
-        const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
-        if (objective == PlaneObjective::kPointToPlane) {
-          const double r = pt.normal.dot(e);
-          system.AddRow(PointJacobianRow(pt.normal, q), r, kernel.Weight(r));
-          return true;
-        }
-        const detail::LocalPlane& ps = src.planes[i];
-        if (!ps.valid) return false;
-        const Eigen::Matrix3d R = T.linear();
-        if (objective == PlaneObjective::kSymmetric) {
-          Eigen::Vector3d n = R * ps.normal;
-          if (n.dot(pt.normal) < 0.0) n = -n;
-          n += pt.normal;
-          const double r = n.dot(e);
-          // Residual along the averaged normal; the Jacobian of the normal's rotation is neglected (its effect
-          // vanishes at the optimum, where r = 0), as in the linearised symmetric objective.
-          system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(0.5 * r));
-          return true;
-        }
-        const Eigen::Matrix3d C = pt.cov + R * ps.cov * R.transpose();
-        const Eigen::Matrix3d M = C.inverse();
-        system.AddBlock(q, M, e, kernel.Weight(e.norm()), pt.normal.dot(e));
-        return true;
-      });
+  return RunIcp(src.points, target, tree, T_target_source_init, config, prepare,
+                [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+                  const detail::LocalPlane& pt = planes[j];
+                  if (!pt.valid) return false;  // no plane could be estimated there
+                  const Eigen::Vector3d q = T * src.points[i];
+                  const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
+                  if (objective == PlaneObjective::kPointToPlane) {
+                    const double r = pt.normal.dot(e);
+                    system.AddRow(PointJacobianRow(pt.normal, q), r, kernel.Weight(r));
+                    return true;
+                  }
+                  const detail::LocalPlane& ps = src.planes[i];
+                  if (!ps.valid) return false;
+                  const Eigen::Matrix3d R = T.linear();
+                  if (objective == PlaneObjective::kSymmetric) {
+                    Eigen::Vector3d n = R * ps.normal;
+                    if (n.dot(pt.normal) < 0.0) n = -n;
+                    n += pt.normal;
+                    const double r = n.dot(e);
+                    // Residual along the averaged normal; the Jacobian of the normal's rotation is neglected (its
+                    // effect vanishes at the optimum, where r = 0), as in the linearised symmetric objective.
+                    system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(0.5 * r));
+                    return true;
+                  }
+                  const Eigen::Matrix3d C = pt.cov + R * ps.cov * R.transpose();
+                  const Eigen::Matrix3d M = C.inverse();
+                  system.AddBlock(q, M, e, kernel.Weight(e.norm()), pt.normal.dot(e));
+                  return true;
+                });
 }
 
 RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, const PointCloud& target,
@@ -361,16 +361,17 @@ RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, c
                                    const IcpConfig& config) {
   Validate(config, true);
   Require(target.HasNormals(), "IcpPointToPlane: the target cloud has no normals");
-  return RunIcp(source, target, target_tree, T_target_source_init, config, [](const std::vector<int>&) {},
-                [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
-                  const Eigen::Vector3d& n_raw = target.normals[static_cast<size_t>(j)];
-                  if (!(n_raw.squaredNorm() >= 0.5)) return false;  // no plane there
-                  const Eigen::Vector3d n = n_raw.normalized();
-                  const Eigen::Vector3d q = T * source[i];
-                  const double r = n.dot(q - target.points[static_cast<size_t>(j)]);
-                  system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(r));
-                  return true;
-                });
+  return RunIcp(
+      source, target, target_tree, T_target_source_init, config, [](const std::vector<int>&) {},
+      [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
+        const Eigen::Vector3d& n_raw = target.normals[static_cast<size_t>(j)];
+        if (!(n_raw.squaredNorm() >= 0.5)) return false;  // no plane there
+        const Eigen::Vector3d n = n_raw.normalized();
+        const Eigen::Vector3d q = T * source[i];
+        const double r = n.dot(q - target.points[static_cast<size_t>(j)]);
+        system.AddRow(PointJacobianRow(n, q), r, kernel.Weight(r));
+        return true;
+      });
 }
 
 }  // namespace voxfuse

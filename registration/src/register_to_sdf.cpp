@@ -21,8 +21,8 @@ void Validate(const SdfRegistrationConfig& config) {
 }
 
 /// Residual r = sdf(T p), Jacobian = grad^T [I, -[Tp]x], for every stride-th point.
-LinearSystem Linearise(const Volume& volume, const std::vector<Eigen::Vector3d>& points, const Pose& T,
-                       size_t stride, double max_abs_sdf, const SdfRegistrationConfig& config) {
+LinearSystem Linearise(const Volume& volume, const std::vector<Eigen::Vector3d>& points, const Pose& T, size_t stride,
+                       double max_abs_sdf, const SdfRegistrationConfig& config) {
   const size_t count = (points.size() + stride - 1) / stride;
   return BuildLinearSystem(
       count, config.num_threads, [&] { return SdfSampler(volume); },

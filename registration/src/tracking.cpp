@@ -24,8 +24,7 @@ std::vector<Eigen::Vector3d> BackProjectDepth(const DepthImage& depth_m, const P
   return points;
 }
 
-FrameToModelTracker::FrameToModelTracker(Volume& volume, const TrackingConfig& config,
-                                         const Pose& T_world_sensor_init)
+FrameToModelTracker::FrameToModelTracker(Volume& volume, const TrackingConfig& config, const Pose& T_world_sensor_init)
     : volume_(volume), config_(config), T_world_last_(T_world_sensor_init) {
   Require(config.pixel_stride > 0, "TrackingConfig.pixel_stride must be positive");
   Require(config.scan_voxel_m >= 0.0, "TrackingConfig.scan_voxel_m must not be negative");
@@ -71,7 +70,8 @@ TrackingFrameResult FrameToModelTracker::AddDepthFrame(const DepthImage& depth_m
     frame = Register(points);
   }
   if (frame.tracked) {
-    frame.integration = IntegrateDepth(volume_, depth_m, camera, frame.T_world_sensor, config_.depth_integration, color);
+    frame.integration =
+        IntegrateDepth(volume_, depth_m, camera, frame.T_world_sensor, config_.depth_integration, color);
     frame.integrated = true;
   }
   ++frames_;

@@ -84,8 +84,7 @@ std::vector<std::pair<size_t, size_t>> AssociateTimestamps(const std::vector<dou
   long last_gt = -1;
   for (size_t i = 0; i < estimated_s.size(); ++i) {
     const double t = estimated_s[i];
-    while (j + 1 < ground_truth_s.size() && std::abs(ground_truth_s[j + 1] - t) <= std::abs(ground_truth_s[j] - t))
-      ++j;
+    while (j + 1 < ground_truth_s.size() && std::abs(ground_truth_s[j + 1] - t) <= std::abs(ground_truth_s[j] - t)) ++j;
     if (j < ground_truth_s.size() && std::abs(ground_truth_s[j] - t) <= max_difference_s &&
         static_cast<long>(j) != last_gt) {
       pairs.emplace_back(i, j);

@@ -12,7 +12,7 @@ namespace {
 
 using Eigen::Vector3d;
 
-constexpr double kBlockBottomZ = 0.60;     // underside of the engine block [m]
+constexpr double kBlockBottomZ = 0.60;      // underside of the engine block [m]
 constexpr double kNominalClearance = 0.04;  // nominal gap between the part's plate and the block [m]
 constexpr double kCameraZ = -0.35;          // height of the EngineViewpoints grid [m]
 
@@ -29,8 +29,8 @@ void AddTriplet(Scene* scene, const Pose& T_world_part, const EngineSceneConfig&
   auto box = [&](const Vector3d& c, const Vector3d& half) {
     scene->Add(std::make_shared<Box>(T_world_part * Eigen::Translation3d(c), half));
   };
-  box({0.01, 0.0, -0.5 * kPlate}, {0.20, 0.095, 0.5 * kPlate});    // mounting plate
-  box({0.24, 0.03, -0.5 * kPlate}, {0.03, 0.035, 0.5 * kPlate});   // tab on the +x end
+  box({0.01, 0.0, -0.5 * kPlate}, {0.20, 0.095, 0.5 * kPlate});   // mounting plate
+  box({0.24, 0.03, -0.5 * kPlate}, {0.03, 0.035, 0.5 * kPlate});  // tab on the +x end
   scene->Add(std::make_shared<Cylinder>(T_world_part * Vector3d(0.245, 0.04, -kPlate),
                                         T_world_part * Vector3d(0.245, 0.04, -kPlate - 0.02), 0.012));  // bolt
   const Eigen::Vector2d centres[3] = {{-0.12, -0.03}, {0.0, 0.04}, {0.14, -0.02}};
@@ -75,7 +75,7 @@ void AddEngine(Scene* scene) {
 
 void AddSupportFrame(Scene* scene) {
   for (double side : {-1.0, 1.0}) {
-    AddBox(scene, {0.0, side * 0.42, 0.72}, {0.60, 0.025, 0.03});  // rail, z 0.69 .. 0.75
+    AddBox(scene, {0.0, side * 0.42, 0.72}, {0.60, 0.025, 0.03});                                // rail, z 0.69 .. 0.75
     for (double x : {-0.55, 0.55}) AddBox(scene, {x, side * 0.42, 0.05}, {0.025, 0.025, 0.64});  // leg
     for (double x : {-0.22, 0.22}) {  // engine mount: plate on the rail, gusset on the block side
       AddBox(scene, {x, side * 0.335, 0.758}, {0.04, 0.085, 0.008});

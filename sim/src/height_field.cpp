@@ -140,8 +140,7 @@ double Refine(const Eval& eval, double a, double ga, double b, double gb, double
 
 }  // namespace
 
-double HeightField::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                              double t_max) const {
+double HeightField::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
   double t_enter, t_exit;
   if (!detail::RaySlab(o, d, Eigen::Vector3d(-half_size_, -half_size_, bottom_),
                        Eigen::Vector3d(half_size_, half_size_, max_height_), &t_enter, &t_exit)) {

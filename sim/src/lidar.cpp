@@ -25,10 +25,10 @@ PointCloud ScanLidar(const Scene& scene, const LidarConfig& config, const Pose& 
   for (int b = 0; b < config.beams; ++b) {
     auto rng = detail::RowGenerator(config.seed, frame_index, static_cast<std::uint32_t>(b));
     std::normal_distribution<double> normal(0.0, 1.0);
-    const double el_deg = config.beams == 1 ? config.min_elevation_deg
-                                            : config.min_elevation_deg + (config.max_elevation_deg -
-                                                                          config.min_elevation_deg) *
-                                                                             b / (config.beams - 1);
+    const double el_deg =
+        config.beams == 1
+            ? config.min_elevation_deg
+            : config.min_elevation_deg + (config.max_elevation_deg - config.min_elevation_deg) * b / (config.beams - 1);
     const double el = el_deg * M_PI / 180.0;
     rows[b].reserve(config.azimuth_steps);
     for (int a = 0; a < config.azimuth_steps; ++a) {

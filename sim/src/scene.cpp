@@ -75,9 +75,8 @@ int Scene::BuildNode(int first, int count) {
   int axis;
   centres.sizes().maxCoeff(&axis);
   auto begin = order_.begin() + first;
-  std::nth_element(begin, begin + count / 2, begin + count, [&](int a, int b) {
-    return bounds_[a].center()[axis] < bounds_[b].center()[axis];
-  });
+  std::nth_element(begin, begin + count / 2, begin + count,
+                   [&](int a, int b) { return bounds_[a].center()[axis] < bounds_[b].center()[axis]; });
   const int left = BuildNode(first, count / 2);
   const int right = BuildNode(first + count / 2, count - count / 2);
   nodes_[index].left = left;

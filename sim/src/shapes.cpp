@@ -39,8 +39,7 @@ double Box::SignedDistance(const Eigen::Vector3d& p_world) const {
   return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
 }
 
-double Box::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
-                      double t_max) const {
+double Box::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min, double t_max) const {
   const Eigen::Vector3d o = T_box_world_ * origin;
   const Eigen::Vector3d d = T_box_world_.linear() * dir;
   double t_enter, t_exit;
@@ -60,8 +59,7 @@ Sphere::Sphere(const Eigen::Vector3d& centre_world, double radius_m) : centre_(c
 
 double Sphere::SignedDistance(const Eigen::Vector3d& p_world) const { return (p_world - centre_).norm() - radius_; }
 
-double Sphere::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
-                         double t_max) const {
+double Sphere::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min, double t_max) const {
   const Eigen::Vector3d oc = origin - centre_;
   double t0, t1;
   if (!detail::SolveQuadratic(1.0, oc.dot(dir), oc.squaredNorm() - radius_ * radius_, &t0, &t1)) return -1.0;
@@ -133,8 +131,7 @@ double Capsule::SignedDistance(const Eigen::Vector3d& p_world) const {
   return (p_world - (a_ + s * axis_)).norm() - radius_;
 }
 
-double Capsule::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
-                          double t_max) const {
+double Capsule::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min, double t_max) const {
   // Surface = cylinder side over 0 <= s <= L, sphere at a where s <= 0, sphere at b where s >= L.
   const Eigen::Vector3d oa = origin - a_;
   const double os = oa.dot(axis_), ds = dir.dot(axis_);

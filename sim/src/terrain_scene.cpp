@@ -60,8 +60,7 @@ Scene MakeTerrainScene(std::uint32_t seed, const TerrainSceneConfig& config) {
   const double top = g_max + config.wall_height_m, foot = g_min - 0.5;
   Pose T_world_wall = Pose::Identity();
   T_world_wall.translation() = Eigen::Vector3d(config.wall_x_m, 0.0, 0.5 * (top + foot));
-  scene.Add(
-      std::make_shared<Box>(T_world_wall, Eigen::Vector3d(wall_half_thick, wall_half_len, 0.5 * (top - foot))));
+  scene.Add(std::make_shared<Box>(T_world_wall, Eigen::Vector3d(wall_half_thick, wall_half_len, 0.5 * (top - foot))));
   return scene;
 }
 
@@ -70,8 +69,7 @@ double TerrainHeight(const Scene& terrain, double x, double y) {
   const Eigen::AlignedBox3d box = terrain.Bounds();
   Require(!box.isEmpty() && std::isfinite(box.max().z()), "TerrainHeight: the scene has no bounded surface");
   const double z0 = box.max().z() + 1.0;
-  const double t =
-      terrain.Intersect(Eigen::Vector3d(x, y, z0), -Eigen::Vector3d::UnitZ(), z0 - box.min().z() + 1.0);
+  const double t = terrain.Intersect(Eigen::Vector3d(x, y, z0), -Eigen::Vector3d::UnitZ(), z0 - box.min().z() + 1.0);
   Require(t > 0.0, "TerrainHeight: (x, y) lies outside the terrain");
   return z0 - t;
 }

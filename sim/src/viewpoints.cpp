@@ -40,8 +40,8 @@ std::vector<Pose> ViewpointGrid(const Pose& T_world_plane, int rows, int cols, d
 std::vector<Pose> RoomViewpoints(int count) {
   Require(count >= 1, "RoomViewpoints: count must be >= 1");
   // The eye moves along an ellipse (semi-axes 1.0 x 0.65 m) round the room centre, 0.027 rad per frame
-  // (1.8 to 2.7 cm, at most ~2.3 degrees of rotation), bobbing in height, and looks across the room a little ahead of the opposite point:
-  // the view always holds the far walls, the floor, a corner or furniture and the central objects.
+  // (1.8 to 2.7 cm, at most ~2.3 degrees of rotation), bobbing in height, and looks across the room a little ahead of
+  // the opposite point: the view always holds the far walls, the floor, a corner or furniture and the central objects.
   std::vector<Pose> poses;
   poses.reserve(count);
   for (int i = 0; i < count; ++i) {

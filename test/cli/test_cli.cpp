@@ -88,7 +88,8 @@ TEST(Cli, DemoMeetsItsSurfaceErrorBarAndWritesItsFiles) {
   EXPECT_LE(JsonField(r.output, "p95_surface_error_m"), 1.0 * voxel);
   EXPECT_GE(JsonField(r.output, "frames"), 9);
   EXPECT_GT(JsonField(r.output, "active_voxels"), 10000);
-  for (const char* file : {"map.vdb", "mesh.ply", "preview.png"}) EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
+  for (const char* file : {"map.vdb", "mesh.ply", "preview.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
   // The demo goes on to find the oil filters: the bar for a found part is 1 cm and 2 degrees.
   EXPECT_NE(r.output.find("\"filters_found\": true"), std::string::npos) << r.output;
   EXPECT_LE(JsonField(r.output, "filters_translation_error_m"), 0.01) << r.output;
@@ -122,14 +123,15 @@ namespace {
 TEST(Cli, RegisterGlobalAlignsBunnyScansWithoutAnInitialPose) {
   VOXFUSE_REQUIRE_DATA("stanford_bunny_scans/bun045.ply");
   const auto dir = voxfuse::test::DataPath("stanford_bunny_scans");
-  const RunResult r = RunCli("register --method global --resolution 0.002 --json --source " + (dir / "bun045.ply").string() +
-                             " --target " + (dir / "bun000.ply").string());
+  const RunResult r = RunCli("register --method global --resolution 0.002 --json --source " +
+                             (dir / "bun045.ply").string() + " --target " + (dir / "bun000.ply").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::smatch m;
   const std::string number = "(-?[0-9.eE+-]+)";
-  ASSERT_TRUE(std::regex_search(r.output, m, std::regex("\"T_target_source\": \\[\\[[^,]+, [^,]+, [^,]+, " + number +
-                                                        "\\], \\[[^,]+, [^,]+, [^,]+, " + number +
-                                                        "\\], \\[[^,]+, [^,]+, [^,]+, " + number + "\\]")))
+  ASSERT_TRUE(std::regex_search(
+      r.output, m,
+      std::regex("\"T_target_source\": \\[\\[[^,]+, [^,]+, [^,]+, " + number + "\\], \\[[^,]+, [^,]+, [^,]+, " +
+                 number + "\\], \\[[^,]+, [^,]+, [^,]+, " + number + "\\]")))
       << r.output;
   // Global registration refined by ICP lands within 2 mm of the scanner's alignment (the bar).
   EXPECT_NEAR(std::stod(m[1]), -0.0520211, 0.002);
@@ -234,7 +236,8 @@ TEST(Cli, RegisterWithDerivedDefaultsAlignsTheLidarPair) {
     for (int c = 0; c < 4; ++c) in >> reference(r, c);
   ASSERT_TRUE(in) << "relative.txt";
   // The bar against the (GICP-derived) reference: 2 cm and 0.2 degree.
-  CheckDefaultRegistration("lidar", (dir / "251371071.pcd").string(), (dir / "251370668.pcd").string(), reference, 0.02, 0.2);
+  CheckDefaultRegistration("lidar", (dir / "251371071.pcd").string(), (dir / "251370668.pcd").string(), reference, 0.02,
+                           0.2);
 }
 
 }  // namespace

@@ -14,13 +14,18 @@ constexpr double kRadius = 0.2;
 
 Volume SphereVolume(const Eigen::AlignedBox3d& observed) {
   Volume volume(VolumeConfig{kVoxel, 3 * kVoxel, "m"});
-  test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return test::SphereSdf(p, {0, 0, 0}, kRadius); },
-                     observed, 3 * kVoxel);
+  test::FillAnalytic(
+      volume,
+      [](const Eigen::Vector3d& p) {
+        return test::SphereSdf(p, {0, 0, 0}, kRadius);
+      },
+      observed, 3 * kVoxel);
   return volume;
 }
 
 TEST(ExtractMesh, SphereVerticesLieOnTheSurfaceWithOutwardNormals) {
-  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const Volume volume =
+      SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
   const TriangleMesh mesh = ExtractMesh(volume);
   ASSERT_GT(mesh.triangles.size(), 1000u);
   ASSERT_EQ(mesh.vertex_normals.size(), mesh.vertices.size());
@@ -37,14 +42,16 @@ TEST(ExtractMesh, SphereVerticesLieOnTheSurfaceWithOutwardNormals) {
   // Triangles wind so their geometric normal points out of the solid (positive side).
   int outward = 0;
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d n = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const Eigen::Vector3d n =
+        (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
     outward += n.dot(mesh.vertices[t[0]]) > 0;
   }
   EXPECT_GT(outward, 0.99 * mesh.triangles.size());
 }
 
 TEST(ExtractMesh, CoversTheWholeSphere) {
-  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const Volume volume =
+      SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
   const TriangleMesh mesh = ExtractMesh(volume);
   std::mt19937 rng(11);
   std::normal_distribution<double> g;
@@ -58,7 +65,8 @@ TEST(ExtractMesh, CoversTheWholeSphere) {
 
 TEST(ExtractMesh, NoSurfaceWhereNothingWasObserved) {
   // Observe only the upper half: the mesh must stop at the observed boundary, not close the sphere.
-  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0.0), Eigen::Vector3d(0.3, 0.3, 0.3)));
+  const Volume volume =
+      SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0.0), Eigen::Vector3d(0.3, 0.3, 0.3)));
   const TriangleMesh mesh = ExtractMesh(volume);
   ASSERT_FALSE(mesh.vertices.empty());
   for (const auto& v : mesh.vertices) {
@@ -68,7 +76,8 @@ TEST(ExtractMesh, NoSurfaceWhereNothingWasObserved) {
 }
 
 TEST(ExtractSurfacePoints, PointsOnSphereWithGradientNormals) {
-  const Volume volume = SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const Volume volume =
+      SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
   const PointCloud cloud = ExtractSurfacePoints(volume);
   ASSERT_TRUE(cloud.HasNormals());
   // Three axes of crossings over a sphere of area 4 pi R^2 = 0.5 m^2 at 1 cm: ~ 1.5 * area / h^2.

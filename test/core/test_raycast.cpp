@@ -21,8 +21,9 @@ TEST(Raycast, SphereDepthMatchesExactIntersection) {
   const double voxel = 0.01, radius = 0.3;
   const Eigen::Vector3d centre(0.2, -0.1, 1.5);
   Volume volume(VolumeConfig{voxel, 0.04, "m"});
-  test::FillAnalytic(volume, [&](const Eigen::Vector3d& p) { return test::SphereSdf(p, centre, radius); },
-                     Eigen::AlignedBox3d(centre.array() - 0.4, centre.array() + 0.4), 0.04);
+  test::FillAnalytic(
+      volume, [&](const Eigen::Vector3d& p) { return test::SphereSdf(p, centre, radius); },
+      Eigen::AlignedBox3d(centre.array() - 0.4, centre.array() + 0.4), 0.04);
   PinholeCamera camera{160, 120, 130.0, 130.0, 79.5, 59.5};
   const Pose T_world_camera = LookAt(Eigen::Vector3d(0.2, -0.1, 0.0), centre, Eigen::Vector3d(0, -1, 0));
   const RaycastImage image = Raycast(volume, camera, T_world_camera, RaycastConfig{0.1, 5.0, 0.0f, 0.8, 0});
@@ -58,9 +59,9 @@ TEST(Raycast, SphereDepthMatchesExactIntersection) {
 
 TEST(LookAt, BuildsAnOpticalFrame) {
   const Pose T = LookAt(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, 1));
-  EXPECT_LT((T.linear().col(2) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);  // z forward
-  EXPECT_LT((T.linear().col(0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);  // x right
-  EXPECT_LT((T.linear().col(1) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-12); // y down
+  EXPECT_LT((T.linear().col(2) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);   // z forward
+  EXPECT_LT((T.linear().col(0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);   // x right
+  EXPECT_LT((T.linear().col(1) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-12);  // y down
   EXPECT_NEAR(T.linear().determinant(), 1.0, 1e-12);
 }
 

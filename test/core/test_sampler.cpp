@@ -35,8 +35,8 @@ TEST(SdfSampler, SphereValueAndGradientMatchAnalytic) {
     ++samples;
   }
   EXPECT_GT(samples, 1500);
-  EXPECT_LT(max_value_error, 0.02 * voxel);            // 3 h^2 / (8 R) = 1.5e-4 m, plus float rounding
-  EXPECT_LT(max_angle_error * 180.0 / M_PI, 3.0);      // O(h/R) = 2.3 degrees
+  EXPECT_LT(max_value_error, 0.02 * voxel);        // 3 h^2 / (8 R) = 1.5e-4 m, plus float rounding
+  EXPECT_LT(max_angle_error * 180.0 / M_PI, 3.0);  // O(h/R) = 2.3 degrees
 }
 
 TEST(SdfSampler, BoxFacesAreExactAndEdgesBounded) {
@@ -44,7 +44,9 @@ TEST(SdfSampler, BoxFacesAreExactAndEdgesBounded) {
   Volume volume(VolumeConfig{voxel, 0.08, "m"});
   const Eigen::Vector3d c(0.1, 0.2, -0.1), h(0.3, 0.2, 0.25);
   auto sdf = [&](const Eigen::Vector3d& p) { return test::BoxSdf(p, c, h); };
-  test::FillAnalytic(volume, sdf, Eigen::AlignedBox3d(c - h - Eigen::Vector3d::Constant(0.2), c + h + Eigen::Vector3d::Constant(0.2)), 0.08);
+  test::FillAnalytic(
+      volume, sdf, Eigen::AlignedBox3d(c - h - Eigen::Vector3d::Constant(0.2), c + h + Eigen::Vector3d::Constant(0.2)),
+      0.08);
   SdfSampler sampler(volume);
   // Mid-face the SDF is linear, which trilinear interpolation reproduces exactly (up to float rounding).
   for (double offset : {-0.05, -0.013, 0.0, 0.021, 0.05}) {
@@ -59,7 +61,8 @@ TEST(SdfSampler, BoxFacesAreExactAndEdgesBounded) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int i = 0; i < 500; ++i) {
-    const Eigen::Vector3d p = c + Eigen::Vector3d(u(rng) * (h.x() + 0.05), u(rng) * (h.y() + 0.05), u(rng) * (h.z() + 0.05));
+    const Eigen::Vector3d p =
+        c + Eigen::Vector3d(u(rng) * (h.x() + 0.05), u(rng) * (h.y() + 0.05), u(rng) * (h.z() + 0.05));
     if (std::abs(sdf(p)) > 0.05) continue;
     const auto s = sampler.Sample(p);
     ASSERT_TRUE(s);
@@ -71,8 +74,9 @@ TEST(SdfSampler, UnobservedOrWeakVoxelsGiveNoSample) {
   Volume volume(VolumeConfig{0.02, 0.06, "m"});
   SdfSampler empty_sampler(volume);
   EXPECT_FALSE(empty_sampler.Sample(Eigen::Vector3d(0, 0, 0)));
-  test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return p.z(); },
-                     Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.2), Eigen::Vector3d(0.2, 0.2, 0.2)), 0.06);
+  test::FillAnalytic(
+      volume, [](const Eigen::Vector3d& p) { return p.z(); },
+      Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.2), Eigen::Vector3d(0.2, 0.2, 0.2)), 0.06);
   SdfSampler sampler(volume);
   EXPECT_TRUE(sampler.Sample(Eigen::Vector3d(0.0, 0.0, 0.01)));
   EXPECT_FALSE(sampler.Sample(Eigen::Vector3d(0.0, 0.0, 0.01), 2.0f));  // weights are 1

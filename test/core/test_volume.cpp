@@ -38,8 +38,12 @@ TEST(Volume, BoundingBoxAndCountsFollowActiveVoxels) {
   Volume volume(VolumeConfig{0.02, 0.06, "m"});
   EXPECT_TRUE(volume.empty());
   EXPECT_TRUE(volume.BoundingBoxWorld().isEmpty());
-  test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return test::SphereSdf(p, {0, 0, 0}, 0.3); },
-                     Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.5)), 0.06);
+  test::FillAnalytic(
+      volume,
+      [](const Eigen::Vector3d& p) {
+        return test::SphereSdf(p, {0, 0, 0}, 0.3);
+      },
+      Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.5)), 0.06);
   EXPECT_GT(volume.ActiveVoxelCount(), 1000u);
   const auto box = volume.BoundingBoxWorld();
   // The band reaches radius 0.36 m; the box edge is the outermost voxel plus half a voxel.
@@ -50,8 +54,12 @@ TEST(Volume, BoundingBoxAndCountsFollowActiveVoxels) {
 
 TEST(Volume, PruneBelowWeightForgetsWeakVoxels) {
   Volume volume(VolumeConfig{0.02, 0.06, "m"});
-  test::FillAnalytic(volume, [](const Eigen::Vector3d& p) { return test::SphereSdf(p, {0, 0, 0}, 0.3); },
-                     Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.5)), 0.06);
+  test::FillAnalytic(
+      volume,
+      [](const Eigen::Vector3d& p) {
+        return test::SphereSdf(p, {0, 0, 0}, 0.3);
+      },
+      Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.5)), 0.06);
   // Give the upper half weight 5, keep the lower half at 1.
   size_t upper = 0;
   const VoxelCodec& codec = volume.codec();

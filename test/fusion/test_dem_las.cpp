@@ -32,7 +32,7 @@ constexpr const char* kTile = "aerial_lidar_las/file_with_both_wkt_and_geotiff_v
 TEST(DemLas, GroundDemPredictsHeldOutPointsNoWorseThanCellMean) {
   VOXFUSE_REQUIRE_DATA(kTile);
   const io::LasCloud las = io::ReadLas(test::DataPath(kTile));
-  ASSERT_EQ(las.size(), 25408u);  // SOURCE.md
+  ASSERT_EQ(las.size(), 25408u);        // SOURCE.md
   std::vector<Eigen::Vector3d> ground;  // world coordinates (metres, projected CRS)
   for (size_t q = 0; q < las.size(); ++q)
     if (las.classification[q] == 2) ground.push_back(las.origin + las.points[q]);

@@ -110,11 +110,10 @@ TEST(DemSimulator, ElevationRmseWithinQuarterCellPlusNoise) {
     RecordMetric(tag + "cells_off_vertical_faces", static_cast<double>(n_cont));
     RecordMetric(tag + "rmse_off_vertical_faces_m", rmse_cont);
     EXPECT_GT(n_all, static_cast<size_t>(300.0 / (cell * cell)));  // at least ~300 m^2 mapped
-    EXPECT_GT(n_cont, n_all * 95 / 100);                          // faces are a thin minority
-    EXPECT_LE(rmse_cont, cell / 4 + kLidarNoise);                 // the bound
+    EXPECT_GT(n_cont, n_all * 95 / 100);                           // faces are a thin minority
+    EXPECT_LE(rmse_cont, cell / 4 + kLidarNoise);                  // the bound
   }
 }
-
 
 TEST(DemSimulator, WallIsOneStepInOnePlace) {
   const Survey& s = TerrainSurvey();
@@ -127,7 +126,8 @@ TEST(DemSimulator, WallIsOneStepInOnePlace) {
   for (size_t q = 0; q < map.size(); ++q) {
     const Eigen::Vector2d c = map.CellCenterWorld(map.keys()[q]);
     if (std::abs(c.x() - kWallX) > 2.0 || std::abs(c.y()) > 10.0) continue;
-    if (c.x() < kWallX - kWallHalfThickness - 2 * cell && c.x() > kWallX - 1.0) rows_with_ground.insert(map.keys()[q].j);
+    if (c.x() < kWallX - kWallHalfThickness - 2 * cell && c.x() > kWallX - 1.0)
+      rows_with_ground.insert(map.keys()[q].j);
     if (features[q].step_m > 0.5 * kWallHeight) step_x_by_row[map.keys()[q].j].push_back(c.x());
   }
   ASSERT_GT(rows_with_ground.size(), 50u);
@@ -203,8 +203,7 @@ TEST(DemSimulator, DemFromVolumeAgreesWithDirectDemWithinOneVoxel) {
   for (size_t k = 0; k < s.scans.size(); ++k) IntegrateScan(volume, s.scans[k], s.T_world_sensor[k], sc);
   const ElevationMap from_volume = DemFromVolume(volume, 0.1, 1.0f);
   // Direct DEM on the same cells: DemFromVolume's cells are the voxel columns, origin (-v/2, -v/2).
-  const ElevationMap direct =
-      BuildDem(s, 0.1, s.T_world_sensor, Eigen::Vector3d(-0.05, -0.05, 0.0));
+  const ElevationMap direct = BuildDem(s, 0.1, s.T_world_sensor, Eigen::Vector3d(-0.05, -0.05, 0.0));
   std::vector<double> diff;
   for (size_t q = 0; q < direct.size(); ++q) {
     const CellKey key = direct.keys()[q];

@@ -30,12 +30,12 @@ TEST(DepthBehaviour, BandValuesAndInactiveElsewhere) {
   EXPECT_EQ(stats.points, 160u * 120u);
   EXPECT_EQ(stats.voxel_updates, volume.ActiveVoxelCount());  // one frame: one update per active voxel
   EXPECT_EQ(stats.leaves_touched, volume.LeafCount());
-  EXPECT_NEAR(TsdfAt(volume, 48), 0.04, 1e-5);   // 4 cm in front of the wall (z = 0.96)
-  EXPECT_NEAR(TsdfAt(volume, 50), 0.0, 1e-5);    // on the wall
-  EXPECT_NEAR(TsdfAt(volume, 52), -0.04, 1e-5);  // 4 cm behind
+  EXPECT_NEAR(TsdfAt(volume, 48), 0.04, 1e-5);    // 4 cm in front of the wall (z = 0.96)
+  EXPECT_NEAR(TsdfAt(volume, 50), 0.0, 1e-5);     // on the wall
+  EXPECT_NEAR(TsdfAt(volume, 52), -0.04, 1e-5);   // 4 cm behind
   EXPECT_NEAR(TsdfAt(volume, 40), kTrunc, 1e-6);  // 20 cm in front, in a leaf the band reaches: free
-  EXPECT_TRUE(std::isnan(TsdfAt(volume, 30)));     // 40 cm in front: no leaf of the band, not carved
-  EXPECT_TRUE(std::isnan(TsdfAt(volume, 54)));     // 8 cm behind: occluded, never observed
+  EXPECT_TRUE(std::isnan(TsdfAt(volume, 30)));    // 40 cm in front: no leaf of the band, not carved
+  EXPECT_TRUE(std::isnan(TsdfAt(volume, 54)));    // 8 cm behind: occluded, never observed
   // No empty leaf is left behind.
   for (auto leaf = volume.grid().tree().cbeginLeaf(); leaf; ++leaf) EXPECT_FALSE(leaf->isEmpty());
   for (auto it = volume.grid().cbeginValueOn(); it; ++it) {
@@ -81,7 +81,7 @@ TEST(DepthBehaviour, SpaceCarvingClearsFreeSpace) {
   IntegrateDepth(volume, Wall(1.0), SmallCamera(), Pose::Identity(), config);
   EXPECT_NEAR(TsdfAt(volume, 20), kTrunc, 1e-6);  // z = 0.4 m: free space, clamped to +truncation
   EXPECT_NEAR(TsdfAt(volume, 48), 0.04, 1e-5);
-  EXPECT_TRUE(std::isnan(TsdfAt(volume, 10)));    // z = 0.2 m < min_depth: not observed
+  EXPECT_TRUE(std::isnan(TsdfAt(volume, 10)));  // z = 0.2 m < min_depth: not observed
   // An object that moved away is erased by carving: a surface at 0.5 m, then the wall at 1 m many times.
   Volume moved({kVoxel, kTrunc});
   config.max_weight = 8.0f;

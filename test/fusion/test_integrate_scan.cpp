@@ -54,7 +54,8 @@ std::vector<Eigen::Vector3d> WellObservedHits(const sim::Scene& scene, const std
       const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
       bool all_return = true;
       for (int a = 0; a < 8 && all_return; ++a) {
-        const Eigen::Vector3d q = p + std::sqrt(3.0) * voxel_m * (std::cos(a * M_PI / 4.0) * u + std::sin(a * M_PI / 4.0) * v);
+        const Eigen::Vector3d q =
+            p + std::sqrt(3.0) * voxel_m * (std::cos(a * M_PI / 4.0) * u + std::sin(a * M_PI / 4.0) * v);
         all_return = scene.Intersect(o, (q - o).normalized(), max_range_m) > 0.0;
       }
       if (!all_return) continue;
@@ -148,7 +149,7 @@ TEST(IntegrateScan, ExactValuesAlongOneRay) {
   IntegrateScan(carved, scan, Pose::Identity(), carve);
   ASSERT_TRUE(carved.GetVoxel(openvdb::Coord(20, 0, 0)));
   EXPECT_NEAR(carved.GetVoxel(openvdb::Coord(20, 0, 0))->sdf_m, 0.15, 1e-6);
-  EXPECT_TRUE(carved.GetVoxel(openvdb::Coord(10, 0, 0)));    // the cell of min_range (0.5 m)
+  EXPECT_TRUE(carved.GetVoxel(openvdb::Coord(10, 0, 0)));  // the cell of min_range (0.5 m)
   EXPECT_FALSE(carved.GetVoxel(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
 }
 

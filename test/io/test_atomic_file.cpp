@@ -35,8 +35,8 @@ TEST(AtomicFile, FailedWriteKeepsOldFileAndLeavesNoTemporary) {
                                  throw std::runtime_error("simulated disk full");
                                }),
                Error);
-  EXPECT_EQ(seen_temporary.parent_path(), dir);      // same folder, so rename is atomic
-  EXPECT_EQ(seen_temporary.extension(), ".bin");     // extension kept for format-by-extension writers
+  EXPECT_EQ(seen_temporary.parent_path(), dir);   // same folder, so rename is atomic
+  EXPECT_EQ(seen_temporary.extension(), ".bin");  // extension kept for format-by-extension writers
   EXPECT_EQ(test::ReadBytes(file), "precious");
   EXPECT_EQ(CountFiles(dir), 1u);
   ExpectErrorNaming([&] { WriteAtomically(file, [](const fs::path&) { throw std::runtime_error("x"); }); }, file);

@@ -57,8 +57,7 @@ TEST(Kitti, LogWithCalibComposesCameraPoses) {
   // A velodyne point straight ahead (x forward) is the camera's z forward after Tr.
   EXPECT_TRUE((*log.T_cam_velo * Eigen::Vector3d(1, 0, 0)).isApprox(Eigen::Vector3d(-0.01, -0.07, 0.73)));
   ASSERT_EQ(log.T_world_velo.size(), 3u);
-  for (int i = 0; i < 3; ++i)
-    EXPECT_TRUE(log.T_world_velo[i].isApprox(cam.poses[i] * *log.T_cam_velo, 1e-14));
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(log.T_world_velo[i].isApprox(cam.poses[i] * *log.T_cam_velo, 1e-14));
 
   // Pose count must match scan count; explicit poses file overrides.
   Trajectory two = cam;

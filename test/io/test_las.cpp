@@ -48,7 +48,7 @@ TEST(Las, Las14Format6WithGeoTiffAndWkt) {
   ASSERT_TRUE(las.header.vertical_unit);
   EXPECT_EQ(las.header.horizontal_unit->name, "US survey foot");  // GeoKey 3076 = 9003
   EXPECT_NEAR(las.header.horizontal_unit->metres_per_unit, 0.3048006096, 1e-10);
-  EXPECT_EQ(las.header.vertical_unit->name, "US survey foot");    // GeoKey 4099 = 9003
+  EXPECT_EQ(las.header.vertical_unit->name, "US survey foot");  // GeoKey 4099 = 9003
   EXPECT_TRUE(las.colors.empty());
   EXPECT_EQ(las.gps_time.size(), 25408u);
   // First record: 2445180.75 604324.04 1354.22, class 2 (ground), scale 0.001.
@@ -103,8 +103,10 @@ std::string MakeLas(int minor, int format, const std::vector<Eigen::Vector3i>& x
     std::memcpy(&r[0], xyz[i].data(), 12);
     const std::uint16_t intensity = static_cast<std::uint16_t>(100 + i);
     std::memcpy(&r[12], &intensity, 2);
-    if (format < 6) r[15] = static_cast<char>(0xE0 | (i % 20));  // flag bits above the class must be masked
-    else r[16] = static_cast<char>(i % 20);
+    if (format < 6)
+      r[15] = static_cast<char>(0xE0 | (i % 20));  // flag bits above the class must be masked
+    else
+      r[16] = static_cast<char>(i % 20);
     const double t = 1000.5 + i;
     if (format == 1) std::memcpy(&r[20], &t, 8);
     if (format == 6) std::memcpy(&r[22], &t, 8);

@@ -16,7 +16,8 @@ TriangleMesh Tetrahedron(bool normals) {
   mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1.25}};
   mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
   if (normals)
-    for (const auto& v : mesh.vertices) mesh.vertex_normals.push_back((v - Eigen::Vector3d(0.25, 0.25, 0.3)).normalized());
+    for (const auto& v : mesh.vertices)
+      mesh.vertex_normals.push_back((v - Eigen::Vector3d(0.25, 0.25, 0.3)).normalized());
   return mesh;
 }
 
@@ -64,16 +65,17 @@ TEST(MeshIo, PlyRoundTrip) {
   ASSERT_EQ(back.vertex_normals.size(), 4u);
   EXPECT_EQ(back.triangles, mesh.triangles);
   for (size_t i = 0; i < 4; ++i) {
-    EXPECT_EQ(back.vertices[i], mesh.vertices[i]);  // small dyadic values: exact in float
+    EXPECT_EQ(back.vertices[i], mesh.vertices[i]);                              // small dyadic values: exact in float
     EXPECT_LT((back.vertex_normals[i] - mesh.vertex_normals[i]).norm(), 1e-7);  // float32 rounding
   }
 }
 
 TEST(MeshIo, AsciiPlyQuadsCrlfFanTriangulated) {
   const auto file = test::ScratchDir("mesh_ascii") / "q.ply";
-  test::WriteBytes(file, "ply\r\nformat ascii 1.0\r\nelement vertex 5\r\nproperty float x\r\nproperty float y\r\n"
-                         "property float z\r\nelement face 2\r\nproperty list uchar int vertex_index\r\nend_header\r\n"
-                         "0 0 0\r\n1 0 0\r\n1 1 0\r\n0 1 0\r\n0.5 0.5 1\r\n4 0 1 2 3\r\n3 0 1 4\r\n");
+  test::WriteBytes(file,
+                   "ply\r\nformat ascii 1.0\r\nelement vertex 5\r\nproperty float x\r\nproperty float y\r\n"
+                   "property float z\r\nelement face 2\r\nproperty list uchar int vertex_index\r\nend_header\r\n"
+                   "0 0 0\r\n1 0 0\r\n1 1 0\r\n0 1 0\r\n0.5 0.5 1\r\n4 0 1 2 3\r\n3 0 1 4\r\n");
   const TriangleMesh mesh = ReadMesh(file);
   ASSERT_EQ(mesh.vertices.size(), 5u);
   ASSERT_EQ(mesh.triangles.size(), 3u);  // quad -> 2 triangles, plus one triangle
@@ -112,7 +114,8 @@ TEST(MeshIo, StlBinaryAndAsciiMergeVertices) {
     ascii += "  facet normal 0 0 1\r\n    outer loop\r\n";
     for (int c = 0; c < 3; ++c) {
       const auto& v = tet.vertices[t[c]];
-      ascii += "      vertex " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\r\n";
+      ascii +=
+          "      vertex " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\r\n";
     }
     ascii += "    endloop\r\n  endfacet\r\n";
   }
@@ -130,8 +133,9 @@ TEST(MeshIo, StlBinaryAndAsciiMergeVertices) {
 
 TEST(MeshIo, ObjPolygonsSlashesNegativeIndices) {
   const auto dir = test::ScratchDir("mesh_obj");
-  test::WriteBytes(dir / "m.obj", "# cube face\nmtllib x.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\n"
-                                  "usemtl a\nf 1/1/1 2/1/1 3/1/1 4/1/1\nv 0.5 0.5 2\nf -5//1 -4//1 -1//1\n");
+  test::WriteBytes(dir / "m.obj",
+                   "# cube face\nmtllib x.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\n"
+                   "usemtl a\nf 1/1/1 2/1/1 3/1/1 4/1/1\nv 0.5 0.5 2\nf -5//1 -4//1 -1//1\n");
   const TriangleMesh mesh = ReadMesh(dir / "m.obj");
   ASSERT_EQ(mesh.vertices.size(), 5u);
   ASSERT_EQ(mesh.triangles.size(), 3u);

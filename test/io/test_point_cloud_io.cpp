@@ -162,8 +162,9 @@ TEST(Pcd, AsciiWithNormalsPackedRgbAndNaN) {
 
 // A hand-made binary_compressed file: 2 points, fields x y z (float32), so the SoA payload is 24 bytes.
 std::string CompressedPcd(const std::string& lzf, std::uint32_t uncompressed) {
-  std::string s = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\n"
-                  "DATA binary_compressed\n";
+  std::string s =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\n"
+      "DATA binary_compressed\n";
   const auto compressed = static_cast<std::uint32_t>(lzf.size());
   s.append(reinterpret_cast<const char*>(&compressed), 4);
   s.append(reinterpret_cast<const char*>(&uncompressed), 4);
@@ -227,9 +228,10 @@ TEST(Pcd, MalformedFilesNameFile) {
 
 TEST(Ply, BigEndianDoubleWithColorsAndFaces) {
   const auto file = test::ScratchDir("ply_be") / "be.ply";
-  std::string s = "ply\r\nformat binary_big_endian 1.0\r\nelement vertex 2\r\nproperty double x\r\nproperty double y\r\n"
-                  "property double z\r\nproperty uchar red\r\nproperty uchar green\r\nproperty uchar blue\r\n"
-                  "element face 1\r\nproperty list uchar int vertex_indices\r\nend_header\r\n";
+  std::string s =
+      "ply\r\nformat binary_big_endian 1.0\r\nelement vertex 2\r\nproperty double x\r\nproperty double y\r\n"
+      "property double z\r\nproperty uchar red\r\nproperty uchar green\r\nproperty uchar blue\r\n"
+      "element face 1\r\nproperty list uchar int vertex_indices\r\nend_header\r\n";
   auto put_be = [&](auto v) {
     char b[sizeof(v)];
     std::memcpy(b, &v, sizeof(v));
@@ -249,21 +251,25 @@ TEST(Ply, BigEndianDoubleWithColorsAndFaces) {
 
 TEST(Ply, MalformedFilesNameFile) {
   const auto dir = test::ScratchDir("ply_bad");
-  const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
-                           "property float z\nend_header\n";
+  const std::string head =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
   test::WriteBytes(dir / "trunc.ply", head + std::string(12 * 4 + 3, '\0'));
   ExpectErrorNaming([&] { ReadPly(dir / "trunc.ply"); }, dir / "trunc.ply", "truncated");
-  test::WriteBytes(dir / "absurd.ply", "ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\n"
-                                       "property float y\nproperty float z\nend_header\n1 2 3\n");
+  test::WriteBytes(dir / "absurd.ply",
+                   "ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\n"
+                   "property float y\nproperty float z\nend_header\n1 2 3\n");
   ExpectErrorNaming([&] { ReadPly(dir / "absurd.ply"); }, dir / "absurd.ply", "truncated");
-  test::WriteBytes(dir / "noz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n");
+  test::WriteBytes(dir / "noz.ply",
+                   "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n");
   ExpectErrorNaming([&] { ReadPly(dir / "noz.ply"); }, dir / "noz.ply", "'z'");
   test::WriteBytes(dir / "noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\n");
   ExpectErrorNaming([&] { ReadPly(dir / "noend.ply"); }, dir / "noend.ply", "end_header");
   test::WriteBytes(dir / "notply.ply", "solid cube\n");
   ExpectErrorNaming([&] { ReadPly(dir / "notply.ply"); }, dir / "notply.ply", "'ply'");
-  test::WriteBytes(dir / "ascii.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                                      "property float z\nend_header\n1 2 3\n4 5\n");
+  test::WriteBytes(dir / "ascii.ply",
+                   "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                   "property float z\nend_header\n1 2 3\n4 5\n");
   ExpectErrorNaming([&] { ReadPly(dir / "ascii.ply"); }, dir / "ascii.ply", "item 1");
 }
 

@@ -29,8 +29,9 @@ Volume MakeVolume(bool with_color) {
   auto acc = volume.grid().getAccessor();
   for (int n = 0; n < 20000; ++n) {
     const openvdb::Coord ijk(coord(rng), coord(rng), coord(rng) / 2);
-    acc.setValueOn(ijk, static_cast<std::int32_t>((static_cast<std::uint32_t>(static_cast<std::uint16_t>(sdf(rng))) << 16) |
-                                                  static_cast<std::uint32_t>(w(rng))));
+    acc.setValueOn(ijk,
+                   static_cast<std::int32_t>((static_cast<std::uint32_t>(static_cast<std::uint16_t>(sdf(rng))) << 16) |
+                                             static_cast<std::uint32_t>(w(rng))));
     if (with_color) volume.color()->tree().setValue(ijk, openvdb::Vec3f(c(rng), c(rng), c(rng)));
   }
   return volume;

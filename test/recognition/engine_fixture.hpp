@@ -19,8 +19,8 @@
 namespace voxfuse::test {
 
 struct EngineCase {
-  Pose T_world_part;                ///< ground truth of the filter triplet
-  std::unique_ptr<Volume> volume;   ///< fused map of the engine underside
+  Pose T_world_part;               ///< ground truth of the filter triplet
+  std::unique_ptr<Volume> volume;  ///< fused map of the engine underside
 };
 
 /// Fuses the engine of `seed` from a rows x cols grid (Kinect-like noise, seeded) at `voxel_m`.

@@ -15,8 +15,8 @@ namespace voxfuse::test {
 
 inline pcl::PointCloud<pcl::PointXYZ>::Ptr ToPclPoints(const std::vector<Eigen::Vector3d>& points) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& p : points) out->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                                            static_cast<float>(p.z())));
+  for (const auto& p : points)
+    out->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
   return out;
 }
 

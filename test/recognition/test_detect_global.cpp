@@ -40,9 +40,11 @@ void CheckBunnyPair(const std::string& source_file, int trials) {
     const Pose truth = T_000_src * T_moved_src.inverse();
     const double terr = (r.T_target_source.translation() - truth.translation()).norm();
     const double rerr = test::RotationErrorDeg(r.T_target_source, truth);
-    if (terr <= 0.002 && rerr <= 1.0) ++ok;
-    else ADD_FAILURE() << source_file << " trial " << t << ": " << terr * 1e3 << " mm, " << rerr << " deg (reported, "
-                       << "counted against the 90 % bar)";
+    if (terr <= 0.002 && rerr <= 1.0)
+      ++ok;
+    else
+      ADD_FAILURE() << source_file << " trial " << t << ": " << terr * 1e3 << " mm, " << rerr << " deg (reported, "
+                    << "counted against the 90 % bar)";
   }
   EXPECT_GE(ok, static_cast<int>(std::ceil(0.9 * trials))) << source_file;
 }

@@ -104,7 +104,8 @@ TEST(MatchDescriptors, KNearestEqualBruteForce) {
     std::vector<std::pair<float, size_t>> d;
     for (size_t i = 0; i < n; ++i) {
       float d2 = 0.0f;
-      for (size_t k = 0; k < dim; ++k) d2 += (model[i * dim + k] - scene[s * dim + k]) * (model[i * dim + k] - scene[s * dim + k]);
+      for (size_t k = 0; k < dim; ++k)
+        d2 += (model[i * dim + k] - scene[s * dim + k]) * (model[i * dim + k] - scene[s * dim + k]);
       if (d2 < config.max_squared_distance) d.push_back({d2, i});
     }
     std::sort(d.begin(), d.end());
@@ -209,8 +210,9 @@ TEST_P(RansacGrouping, FindsBothInstancesAmongOutliers) {
 // takes the three it agrees with and strands the rest; consensus grouping keeps all six true matches together.
 TEST(GroupGeometricConsistency, ConsensusKeepsTrueMatchesAWrongSeedSplitsInGreedy) {
   const Pose T = MakePose(0.3, -0.2, 0.8, {0.5, 0.1, 1.0});
-  const std::vector<Eigen::Vector3d> model = {{0, 0, 0},     {0.1, 0, 0},     {0, 0.1, 0},    {0.02, 0.03, 0.08},
-                                              {0.09, 0.07, -0.06}, {-0.05, 0.08, 0.05}, {0.04, 0.02, 0.05}};
+  const std::vector<Eigen::Vector3d> model = {{0, 0, 0},          {0.1, 0, 0},         {0, 0.1, 0},
+                                              {0.02, 0.03, 0.08}, {0.09, 0.07, -0.06}, {-0.05, 0.08, 0.05},
+                                              {0.04, 0.02, 0.05}};
   std::vector<Eigen::Vector3d> scene;
   for (size_t i = 0; i < 6; ++i) scene.push_back(T * model[i]);
   // Mirror of the wrong match's true position through the scene plane of matches 0-2.
@@ -237,9 +239,10 @@ TEST(GroupGeometricConsistency, ConsensusKeepsTrueMatchesAWrongSeedSplitsInGreed
     std::sort(best.begin(), best.end());
     EXPECT_EQ(best, (std::vector<size_t>{0, 1, 2, 3, 4, 5})) << threads << " threads";
     // The mixed group seeded by the wrong match is still there, once.
-    EXPECT_EQ(std::count_if(consensus.begin(), consensus.end(), [](const vr::CorrespondenceGroup& g) {
-                return std::find(g.members.begin(), g.members.end(), size_t{6}) != g.members.end();
-              }),
+    EXPECT_EQ(std::count_if(consensus.begin(), consensus.end(),
+                            [](const vr::CorrespondenceGroup& g) {
+                              return std::find(g.members.begin(), g.members.end(), size_t{6}) != g.members.end();
+                            }),
               1)
         << threads << " threads";
   }

@@ -33,9 +33,10 @@ vr::DetectConfig MilkConfig() {
 
 TEST(DetectReal, MilkCartonFoundOnceAndFitsWithinFiveMillimetres) {
   VOXFUSE_REQUIRE_DATA("pcl_object_recognition/milk_cartoon_all_small_clorox.pcd");
-  const PointCloud scene = io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk_cartoon_all_small_clorox.pcd"));
-  const PointCloud model = vr::ModelFromCloud(io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk.pcd")),
-                                              MilkConfig().normals);
+  const PointCloud scene =
+      io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk_cartoon_all_small_clorox.pcd"));
+  const PointCloud model =
+      vr::ModelFromCloud(io::ReadPointCloud(test::DataPath("pcl_object_recognition/milk.pcd")), MilkConfig().normals);
   const auto instances = vr::DetectPart(vr::DetectionScene::FromCloud(scene), model, MilkConfig()).instances;
   size_t verified = 0;
   for (const auto& inst : instances) verified += inst.verified;

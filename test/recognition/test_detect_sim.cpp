@@ -25,8 +25,8 @@ TEST_P(DetectEngine, EveryDetectorFindsTripletWithinOneCentimetreAndTwoDegrees) 
   const std::uint32_t seed = GetParam();
   static const PointCloud model = test::TripletModel(kVoxel);
   const auto engine = test::FuseEngine(seed, kVoxel);
-  for (vr::KeypointMethod method :
-       {vr::KeypointMethod::kUniform, vr::KeypointMethod::kIss, vr::KeypointMethod::kHarris, vr::KeypointMethod::kSift}) {
+  for (vr::KeypointMethod method : {vr::KeypointMethod::kUniform, vr::KeypointMethod::kIss, vr::KeypointMethod::kHarris,
+                                    vr::KeypointMethod::kSift}) {
     const std::string name = vr::ToString(method);
     SCOPED_TRACE(name + ", seed " + std::to_string(seed));
     const auto result =
@@ -39,9 +39,9 @@ TEST_P(DetectEngine, EveryDetectorFindsTripletWithinOneCentimetreAndTwoDegrees) 
     EXPECT_LE(err.rotation_deg, 2.0);
     RecordProperty(name + "_translation_error_mm", std::to_string(1e3 * err.translation_m));
     RecordProperty(name + "_rotation_error_deg", std::to_string(err.rotation_deg));
-    RecordProperty(name + "_seconds",
-                   std::to_string(result.stats.seconds_prepare + result.stats.seconds_shot + result.stats.seconds_match +
-                                  result.stats.seconds_group + result.stats.seconds_refine));
+    RecordProperty(name + "_seconds", std::to_string(result.stats.seconds_prepare + result.stats.seconds_shot +
+                                                     result.stats.seconds_match + result.stats.seconds_group +
+                                                     result.stats.seconds_refine));
     // A wrong pose must not pass verification: every verified instance other than the best is a duplicate-free
     // alternative, and on this scene (one triplet) none may be verified far from the truth.
     for (size_t i = 1; i < instances.size(); ++i) {

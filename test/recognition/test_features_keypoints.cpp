@@ -38,8 +38,8 @@ double Resolution(const PointCloud& cloud) {
 }
 
 /// Fraction of keypoints of `a` having a keypoint of `b` (mapped back by T_a_b) within tol_m.
-double Repeatability(const PointCloud& a, const std::vector<int>& ka, const PointCloud& b,
-                     const std::vector<int>& kb, const Pose& T_a_b, double tol_m) {
+double Repeatability(const PointCloud& a, const std::vector<int>& ka, const PointCloud& b, const std::vector<int>& kb,
+                     const Pose& T_a_b, double tol_m) {
   std::vector<Eigen::Vector3d> back;
   for (int i : kb) back.push_back(T_a_b * b.points[i]);
   const KdTree tree(back);
@@ -100,8 +100,7 @@ TEST_P(KeypointDetectors, RepeatableUnderRigidMotionAndDeterministic) {
 
 INSTANTIATE_TEST_SUITE_P(All, KeypointDetectors,
                          ::testing::Values(recognition::KeypointMethod::kUniform, recognition::KeypointMethod::kIss,
-                                           recognition::KeypointMethod::kHarris,
-                                           recognition::KeypointMethod::kSift),
+                                           recognition::KeypointMethod::kHarris, recognition::KeypointMethod::kSift),
                          [](const auto& info) { return recognition::ToString(info.param); });
 
 TEST(Keypoints, UniformSamplingPicksThePointNearestEachCellCentre) {

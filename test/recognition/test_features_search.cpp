@@ -50,7 +50,8 @@ TEST(Roi, BoxesKeepExactlyTheInsidePointsWithAttributes) {
   }
 
   // Centroid (0.45, 0.45, 0) + offsets: x, y in [0.3, 0.6].
-  const auto rel = recognition::CropToRoi(cloud, recognition::CentroidRelativeBox{{-0.151, -0.151, -1}, {0.151, 0.151, 1}});
+  const auto rel =
+      recognition::CropToRoi(cloud, recognition::CentroidRelativeBox{{-0.151, -0.151, -1}, {0.151, 0.151, 1}});
   EXPECT_EQ(rel.indices.size(), 4u * 4u);
   EXPECT_THROW(recognition::CropToBox(cloud, recognition::AxisAlignedBox{{1, 0, 0}, {0, 1, 1}}), Error);
 }

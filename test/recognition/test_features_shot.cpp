@@ -89,7 +89,7 @@ TEST(Shot, MatchesPclShotEstimationOmpOnMilk) {
   RecordProperty("lrfs_agreeing", lrf_agree);
   EXPECT_EQ(valid_mismatch, 0);
   EXPECT_GT(compared, 100);
-  EXPECT_GE(mean, 0.95);  // the bar; float vs double rounding alone would give ~0.9999
+  EXPECT_GE(mean, 0.95);                    // the bar; float vs double rounding alone would give ~0.9999
   EXPECT_GE(lrf_agree, compared * 9 / 10);  // sign disambiguation ties may flip a few frames
 }
 

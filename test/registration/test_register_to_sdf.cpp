@@ -73,8 +73,12 @@ TEST_F(RoomSdf, ConvergesFrom5cm5degInAtLeast95PercentOfTrials) {
     const double et = (r.T_target_source.translation() - T_true.translation()).norm();
     const double er = RotationErrorDeg(r.T_target_source, T_true);
     // Success: within a quarter voxel (5 mm) and 0.25 deg of the truth - noise-level accuracy, far below the start.
-    if (et < 0.005 && er < 0.25) ++successes;
-    else { worst_t = std::max(worst_t, et); worst_r = std::max(worst_r, er); }
+    if (et < 0.005 && er < 0.25)
+      ++successes;
+    else {
+      worst_t = std::max(worst_t, et);
+      worst_r = std::max(worst_r, er);
+    }
   }
   RecordProperty("successes", successes);
   EXPECT_GE(successes, (95 * trials + 99) / 100) << "worst failure: " << worst_t << " m, " << worst_r << " deg";

@@ -88,9 +88,12 @@ TEST(BuildLinearSystem, IsBitIdenticalForAnyThreadCount) {
     s.AddRow(PointJacobianRow(pts[i].normalized(), pts[i]), pts[i].x(), 0.5 + 0.5 * std::abs(pts[i].y()));
     ++s.points;
   };
-  const LinearSystem a = BuildLinearSystem(pts.size(), 1, [] { return 0; }, add);
-  const LinearSystem b = BuildLinearSystem(pts.size(), 2, [] { return 0; }, add);
-  const LinearSystem c = BuildLinearSystem(pts.size(), 7, [] { return 0; }, add);
+  const LinearSystem a = BuildLinearSystem(
+      pts.size(), 1, [] { return 0; }, add);
+  const LinearSystem b = BuildLinearSystem(
+      pts.size(), 2, [] { return 0; }, add);
+  const LinearSystem c = BuildLinearSystem(
+      pts.size(), 7, [] { return 0; }, add);
   EXPECT_TRUE(a.H == b.H && a.H == c.H);
   EXPECT_TRUE(a.b == b.b && a.b == c.b);
   EXPECT_EQ(a.points, pts.size());

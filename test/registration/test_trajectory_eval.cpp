@@ -56,7 +56,7 @@ TEST(EvaluateTrajectory, MeasuresAKnownRotationDrift) {
     est[i].linear() = est[i].linear() * Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitX()).toRotationMatrix();
   const TrajectoryErrors e = EvaluateTrajectory(est, gt, 2);
   EXPECT_NEAR(e.rpe_rot_rmse_deg, 0.02 * 180.0 / M_PI, 1e-9);  // 0.01 rad per frame over delta 2
-  EXPECT_LT(e.ate_rmse_m, 1e-9);                                 // orientation only: positions untouched
+  EXPECT_LT(e.ate_rmse_m, 1e-9);                               // orientation only: positions untouched
 }
 
 TEST(EvaluateTrajectory, RejectsMismatchedInput) {

@@ -63,9 +63,11 @@ TEST(EngineScene, TripletHasNoRotationalSymmetry) {
   for (const auto& p : surface) centroid += p / surface.size();
   // Candidate symmetries of a three-cylinder part: half turns about x, y, z and third turns about z,
   // through the centroid. Each must move the surface visibly off itself (mean |sdf| > 1 cm).
-  const std::vector<Eigen::AngleAxisd> candidates = {
-      {M_PI, Vector3d::UnitX()}, {M_PI, Vector3d::UnitY()}, {M_PI, Vector3d::UnitZ()},
-      {2.0 * M_PI / 3.0, Vector3d::UnitZ()}, {-2.0 * M_PI / 3.0, Vector3d::UnitZ()}};
+  const std::vector<Eigen::AngleAxisd> candidates = {{M_PI, Vector3d::UnitX()},
+                                                     {M_PI, Vector3d::UnitY()},
+                                                     {M_PI, Vector3d::UnitZ()},
+                                                     {2.0 * M_PI / 3.0, Vector3d::UnitZ()},
+                                                     {-2.0 * M_PI / 3.0, Vector3d::UnitZ()}};
   for (const auto& r : candidates) {
     double sum = 0.0;
     for (const auto& p : surface) sum += std::abs(part.SignedDistance(centroid + r * (p - centroid)));

@@ -122,8 +122,8 @@ TEST(ScanLidar, RangesInAClosedRoomAreExact) {
     const Vector3d& p = cloud.points[i];
     EXPECT_LT(std::abs(walls.SignedDistance(T_world_sensor * p)), 1e-9);
     const int beam = static_cast<int>(i / 360), step = static_cast<int>(i % 360);
-    const double el = (config.min_elevation_deg + (config.max_elevation_deg - config.min_elevation_deg) * beam / 15) *
-                      M_PI / 180.0;
+    const double el =
+        (config.min_elevation_deg + (config.max_elevation_deg - config.min_elevation_deg) * beam / 15) * M_PI / 180.0;
     const double az = 2.0 * M_PI * step / 360;
     const Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
     EXPECT_NEAR(p.normalized().dot(dir), 1.0, 1e-12);
@@ -172,7 +172,7 @@ TEST(ViewpointGrid, CamerasLieOnThePlaneAndLookAlongItsNormal) {
     EXPECT_TRUE(poses[i].linear().isApprox(T_world_plane.linear(), 1e-12));  // camera axes = plane axes
     const Vector3d p_plane = T_world_plane.inverse() * poses[i].translation();
     EXPECT_NEAR(p_plane.z(), 0.0, 1e-12);
-    EXPECT_NEAR(p_plane.x(), (static_cast<int>(i % 3) - 1) * 0.1, 1e-12);  // columns along plane x
+    EXPECT_NEAR(p_plane.x(), (static_cast<int>(i % 3) - 1) * 0.1, 1e-12);    // columns along plane x
     EXPECT_NEAR(p_plane.y(), (static_cast<int>(i / 3) - 0.5) * 0.1, 1e-12);  // rows along plane y
     mean += poses[i].translation() / 6.0;
   }

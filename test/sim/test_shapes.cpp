@@ -56,13 +56,13 @@ TEST(ShapeSdf, CappedCylinderAlongAnArbitraryAxis) {
   const double r = 0.05, len = 0.14;
   const Cylinder c(a, a + len * axis, r);
   const Vector3d mid = a + 0.5 * len * axis;
-  EXPECT_NEAR(c.SignedDistance(mid), -r, kExact);                                 // closer to the side
-  EXPECT_NEAR(c.SignedDistance(mid + 0.03 * perp), -0.02, kExact);                // inside, near the side
-  EXPECT_NEAR(c.SignedDistance(mid + 0.06 * axis), -0.01, kExact);                // inside, near a cap
-  EXPECT_NEAR(c.SignedDistance(mid + 0.2 * perp), 0.15, kExact);                  // beside
-  EXPECT_NEAR(c.SignedDistance(a - 0.1 * axis + 0.02 * perp), 0.1, kExact);      // below the cap
-  EXPECT_NEAR(c.SignedDistance(a - 0.03 * axis + 0.09 * perp), 0.05, kExact);    // off the rim: 3-4-5
-  EXPECT_NEAR(c.SignedDistance(a + len * axis + r * perp), 0.0, kExact);          // on the rim
+  EXPECT_NEAR(c.SignedDistance(mid), -r, kExact);                              // closer to the side
+  EXPECT_NEAR(c.SignedDistance(mid + 0.03 * perp), -0.02, kExact);             // inside, near the side
+  EXPECT_NEAR(c.SignedDistance(mid + 0.06 * axis), -0.01, kExact);             // inside, near a cap
+  EXPECT_NEAR(c.SignedDistance(mid + 0.2 * perp), 0.15, kExact);               // beside
+  EXPECT_NEAR(c.SignedDistance(a - 0.1 * axis + 0.02 * perp), 0.1, kExact);    // below the cap
+  EXPECT_NEAR(c.SignedDistance(a - 0.03 * axis + 0.09 * perp), 0.05, kExact);  // off the rim: 3-4-5
+  EXPECT_NEAR(c.SignedDistance(a + len * axis + r * perp), 0.0, kExact);       // on the rim
 }
 
 TEST(ShapeSdf, Capsule) {
@@ -83,8 +83,7 @@ TEST(ShapeSdf, HalfSpace) {
 }
 
 HeightField TestTerrain() {
-  return HeightField(10.0, 0.2,
-                     {{0.4, {0.3, 0.1}, 0.5}, {0.08, {-0.9, 0.7}, 1.0}},
+  return HeightField(10.0, 0.2, {{0.4, {0.3, 0.1}, 0.5}, {0.08, {-0.9, 0.7}, 1.0}},
                      {{0.8, {2.0, -1.0}, 2.5}, {-0.5, {-3.0, 3.0}, 3.0}});
 }
 
@@ -126,7 +125,8 @@ void CheckRaysAgainstSdf(const Shape& shape, std::uint32_t seed, int rays = 400)
   for (int i = 0; i < rays; ++i) {
     Vector3d origin;
     if (i % 4 == 3) {  // from inside the solid: the exit point
-      do origin = in_box(); while (shape.SignedDistance(origin) >= -1e-3);
+      do origin = in_box();
+      while (shape.SignedDistance(origin) >= -1e-3);
       ++inside;
     } else {
       origin = centre + radius * Vector3d(uni(rng), uni(rng), uni(rng)).normalized();
@@ -163,8 +163,7 @@ TEST(ShapeIntersect, AgreesWithSdf) {
 
 TEST(ShapeIntersect, HalfSpaceAndInsideOutBox) {
   const HalfSpace ground({0, 0, 1}, 0.0);
-  EXPECT_NEAR(ground.Intersect({0, 0, 2}, Vector3d(1, 0, -1).normalized(), 0.0, 10.0), 2.0 * std::sqrt(2.0),
-              1e-12);
+  EXPECT_NEAR(ground.Intersect({0, 0, 2}, Vector3d(1, 0, -1).normalized(), 0.0, 10.0), 2.0 * std::sqrt(2.0), 1e-12);
   EXPECT_LT(ground.Intersect({0, 0, 2}, Vector3d(1, 0, 1).normalized(), 0.0, 10.0), 0.0);
   EXPECT_LT(ground.Intersect({0, 0, 2}, {0, 0, -1}, 0.0, 1.5), 0.0);  // beyond t_max
   const InsideOutBox room(Pose(Eigen::Translation3d(0, 0, 1.25)), {2.0, 1.5, 1.25});
@@ -178,9 +177,9 @@ TEST(ShapeIntersect, AxisParallelRaysAndEdges) {
   EXPECT_NEAR(box.Intersect({-3, 1, 1}, {1, 0, 0}, 0.0, 10.0), 2.0, 1e-12);  // along an edge
   EXPECT_LT(box.Intersect({-3, 1.0001, 0}, {1, 0, 0}, 0.0, 10.0), 0.0);
   const Cylinder cyl({0, 0, -1}, {0, 0, 1}, 0.5);
-  EXPECT_NEAR(cyl.Intersect({0.2, 0.1, -4}, {0, 0, 1}, 0.0, 10.0), 3.0, 1e-12);  // parallel to the axis
+  EXPECT_NEAR(cyl.Intersect({0.2, 0.1, -4}, {0, 0, 1}, 0.0, 10.0), 3.0, 1e-12);        // parallel to the axis
   EXPECT_NEAR(cyl.Intersect({0.5, 0, -4}, Vector3d(0, 0, 1), 0.0, 10.0), 3.0, 1e-12);  // down the rim
-  EXPECT_NEAR(cyl.Intersect({-3, 0, 1}, {1, 0, 0}, 0.0, 10.0), 2.5, 1e-12);  // grazing the top cap's rim
+  EXPECT_NEAR(cyl.Intersect({-3, 0, 1}, {1, 0, 0}, 0.0, 10.0), 2.5, 1e-12);            // grazing the top cap's rim
 }
 
 TEST(ShapeIntersect, HeightFieldVerticalRayGivesTheHeight) {

@@ -17,8 +17,8 @@ using SdfFunction = std::function<double(const Eigen::Vector3d&)>;
 /// +-truncation and weight `weight`, in the 8^3 leaves whose centre lies within leaf_reach_m plus the leaf's
 /// half diagonal of the surface. sdf must be a true distance (1-Lipschitz), so with leaf_reach_m >=
 /// max(behind_m, front_m) no qualifying voxel is skipped; a smaller reach keeps whole leaves around the surface.
-inline void FillSdfBand(Volume& volume, const SdfFunction& sdf, const Eigen::AlignedBox3d& box_world,
-                        double behind_m, double front_m, double leaf_reach_m, float weight) {
+inline void FillSdfBand(Volume& volume, const SdfFunction& sdf, const Eigen::AlignedBox3d& box_world, double behind_m,
+                        double front_m, double leaf_reach_m, float weight) {
   const double vs = volume.voxel_size_m();
   const float trunc = static_cast<float>(volume.truncation_m());
   const double half_diag = std::sqrt(3.0) * 4.0 * vs, reach = leaf_reach_m + half_diag;
@@ -37,7 +37,8 @@ inline void FillSdfBand(Volume& volume, const SdfFunction& sdf, const Eigen::Ali
             for (int k = std::max(c * 8, lo.z()); k <= std::min(c * 8 + 7, hi.z()); ++k) {
               const double d = sdf(Eigen::Vector3d(i, j, k) * vs);
               if (!(d > -behind_m && d < front_m)) continue;
-              acc.setValueOn(openvdb::Coord(i, j, k), codec.Pack(std::clamp(static_cast<float>(d), -trunc, trunc), weight));
+              acc.setValueOn(openvdb::Coord(i, j, k),
+                             codec.Pack(std::clamp(static_cast<float>(d), -trunc, trunc), weight));
             }
       }
 }
@@ -57,8 +58,9 @@ inline Volume AnalyticSdfVolume(const sim::Scene& scene, const VolumeConfig& con
   const double leaf_m = 8.0 * config.voxel_size_m;
   const Eigen::AlignedBox3d leaves((region.min() / leaf_m).array().floor() * leaf_m,
                                    ((region.max() / leaf_m).array().ceil() + 1.0) * leaf_m);
-  FillSdfBand(volume, [&](const Eigen::Vector3d& p) { return scene.SignedDistance(p); }, leaves,
-              config.truncation_m, INFINITY, config.truncation_m, weight);
+  FillSdfBand(
+      volume, [&](const Eigen::Vector3d& p) { return scene.SignedDistance(p); }, leaves, config.truncation_m, INFINITY,
+      config.truncation_m, weight);
   return volume;
 }
 

@@ -27,10 +27,10 @@ inline std::filesystem::path ScratchDir(const std::string& name) {
 }  // namespace voxfuse::test
 
 /// Skips the current test, saying which dataset is missing and how to point the tests at it.
-#define VOXFUSE_REQUIRE_DATA(relative)                                                                    \
-  do {                                                                                                   \
-    const auto vf_path_ = ::voxfuse::test::DataPath(relative);                                           \
-    if (!std::filesystem::exists(vf_path_))                                                              \
-      GTEST_SKIP() << "dataset missing: " << vf_path_                                                    \
-                   << " (set VOXFUSE_DATA_DIR to the folder holding ../shared/data)";                    \
+#define VOXFUSE_REQUIRE_DATA(relative)                                                \
+  do {                                                                                \
+    const auto vf_path_ = ::voxfuse::test::DataPath(relative);                        \
+    if (!std::filesystem::exists(vf_path_))                                           \
+      GTEST_SKIP() << "dataset missing: " << vf_path_                                 \
+                   << " (set VOXFUSE_DATA_DIR to the folder holding ../shared/data)"; \
   } while (0)

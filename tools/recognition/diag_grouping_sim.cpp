@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
     }
     const auto groups = vr::GroupGeometricConsistency(mkp, skp, corr, config.grouping);
     std::printf("seed %d %s: scene kp %zu (%zu on part), model kp %zu, matches %zu, true %zu, groups %zu\n", seed,
-                vr::ToString(method).c_str(), skp.size(), on_part, mkp.size(), corr.size(), truth.size(), groups.size());
+                vr::ToString(method).c_str(), skp.size(), on_part, mkp.size(), corr.size(), truth.size(),
+                groups.size());
     std::vector<char> in_truth(corr.size(), 0);
     for (size_t t : truth) in_truth[t] = 1;
     for (size_t g = 0; g < groups.size(); ++g) {
@@ -74,13 +75,12 @@ int main(int argc, char** argv) {
         const double ds = (skp[ca.scene_index] - skp[cb.scene_index]).norm();
         consistent_pairs += std::abs(dm - ds) < config.grouping.consensus_epsilon_m;
       }
-    std::printf("  true pairs consistent %zu / %zu; distinct scene kp among true %zu\n", consistent_pairs, pairs,
-                [&] {
-                  std::vector<size_t> s;
-                  for (size_t t : truth) s.push_back(corr[t].scene_index);
-                  std::sort(s.begin(), s.end());
-                  return static_cast<size_t>(std::unique(s.begin(), s.end()) - s.begin());
-                }());
+    std::printf("  true pairs consistent %zu / %zu; distinct scene kp among true %zu\n", consistent_pairs, pairs, [&] {
+      std::vector<size_t> s;
+      for (size_t t : truth) s.push_back(corr[t].scene_index);
+      std::sort(s.begin(), s.end());
+      return static_cast<size_t>(std::unique(s.begin(), s.end()) - s.begin());
+    }());
     for (size_t t : truth)
       std::printf("  true match m%zu s%zu d2 %.3f rank-by-distance %zu\n", corr[t].model_index, corr[t].scene_index,
                   corr[t].squared_distance,

@@ -26,9 +26,11 @@ int main(int argc, char** argv) {
   for (std::string name; std::getline(names, name, ',');) methods.push_back(vr::ParseKeypointMethod(name));
   const std::string model_kind = argc > 4 ? argv[4] : "scan";
 
-  const PointCloud model = model_kind == "fused"         ? test::TripletModelFused(voxel)
-                           : model_kind.rfind("cone", 0) == 0 ? test::TripletModel(voxel, test::TripletConeDirections(std::atof(model_kind.c_str() + 4)))
-                                                        : test::TripletModel(voxel);
+  const PointCloud model =
+      model_kind == "fused" ? test::TripletModelFused(voxel)
+      : model_kind.rfind("cone", 0) == 0
+          ? test::TripletModel(voxel, test::TripletConeDirections(std::atof(model_kind.c_str() + 4)))
+          : test::TripletModel(voxel);
   const auto engine = test::FuseEngine(seed, voxel);
   SurfacePointsConfig sp;
   sp.min_weight = 1.0f;
@@ -57,8 +59,10 @@ int main(int argc, char** argv) {
       }
     double nd = 0;
     for (size_t i = 0; i < scene.size(); ++i)
-      if (on_part[i]) nd += scene.normals[i].dot(T.linear() * model.normals[model_tree.Nearest(T.inverse() * scene.points[i])]);
-    std::printf("mean normal dot scene vs nearest model point %.3f\n", nd / std::count(on_part.begin(), on_part.end(), 1));
+      if (on_part[i])
+        nd += scene.normals[i].dot(T.linear() * model.normals[model_tree.Nearest(T.inverse() * scene.points[i])]);
+    std::printf("mean normal dot scene vs nearest model point %.3f\n",
+                nd / std::count(on_part.begin(), on_part.end(), 1));
     for (double rr : {6.0, 8.0, 12.0, 16.0, 24.0}) {
       vr::ShotConfig sc;
       sc.support_radius_m = rr * voxel;
@@ -88,8 +92,10 @@ int main(int argc, char** argv) {
           return m >= 0 ? x : Eigen::Vector3d(-x);
         };
         const Eigen::Vector3d xs = a.lrfs[i].row(0).transpose(), xm_model = b.lrfs[i].row(0).transpose();
-        x1 += moment_sign(scene, scene_tree, sk[i], xs, 1).dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 1));
-        x3 += moment_sign(scene, scene_tree, sk[i], xs, 3).dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 3));
+        x1 += moment_sign(scene, scene_tree, sk[i], xs, 1)
+                  .dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 1));
+        x3 += moment_sign(scene, scene_tree, sk[i], xs, 3)
+                  .dot(T.linear() * moment_sign(model, model_tree, mk[i], xm_model, 3));
         double dot = 0, dot_rot = 0;
         for (int k = 0; k < vr::kShotSize; ++k) {
           dot += a.descriptors[i][k] * b.descriptors[i][k];
@@ -105,9 +111,11 @@ int main(int argc, char** argv) {
         }
         ++n;
       }
-      std::printf("SHOT radius %.0f voxels: mean cosine scene vs model at the same point %.3f over %d; LRF z dot %.2f x dot %.2f"
-                  " |x dot| %.2f; z oriented to the normal: z dot %.2f; x by 1st / 3rd moment: x dot %.2f / %.2f\n",
-                  rr, sum / n, n, zdot / n, xdot / n, xabs / n, zdot_n / n, x1 / n, x3 / n);
+      std::printf(
+          "SHOT radius %.0f voxels: mean cosine scene vs model at the same point %.3f over %d; LRF z dot %.2f x dot "
+          "%.2f"
+          " |x dot| %.2f; z oriented to the normal: z dot %.2f; x by 1st / 3rd moment: x dot %.2f / %.2f\n",
+          rr, sum / n, n, zdot / n, xdot / n, xabs / n, zdot_n / n, x1 / n, x3 / n);
       std::printf("    where the z axes agree (%d): mean cosine %.3f, best of both x signs %.3f\n", z_agree,
                   sum_zagree / std::max(1, z_agree), sum_zagree_best / std::max(1, z_agree));
     }
@@ -156,14 +164,21 @@ int main(int argc, char** argv) {
       for (size_t m = 0; m < mk.size(); ++m) {
         if (!ms.valid[m]) continue;
         float d2 = 0;
-        for (int k = 0; k < vr::kShotSize; ++k) d2 += (ms.descriptors[m][k] - ss.descriptors[s][k]) * (ms.descriptors[m][k] - ss.descriptors[s][k]);
+        for (int k = 0; k < vr::kShotSize; ++k)
+          d2 += (ms.descriptors[m][k] - ss.descriptors[s][k]) * (ms.descriptors[m][k] - ss.descriptors[s][k]);
         d.push_back({d2, (mk[m] - m_true).norm() <= repeat_r ? 1 : 0});
       }
       std::sort(d.begin(), d.end());
       int rank = -1;
       for (size_t r = 0; r < d.size(); ++r)
-        if (d[r].second) { rank = static_cast<int>(r); break; }
-      if (rank < 0) { ++no_counterpart; continue; }
+        if (d[r].second) {
+          rank = static_cast<int>(r);
+          break;
+        }
+      if (rank < 0) {
+        ++no_counterpart;
+        continue;
+      }
       ++ranked;
       rank0 += rank == 0;
       rank4 += rank < 5;
@@ -175,8 +190,8 @@ int main(int argc, char** argv) {
         "%-8s model kp %5zu  scene kp %5zu (on part %4zu)  repeat %4zu/%4zu = %.2f  corr %5zu  true %4zu (%.3f)  "
         "corr on part %4zu  | kp %.2f s\n",
         vr::ToString(method).c_str(), mk.size(), sk.size(), sk_part, repeated, observed,
-        observed ? double(repeated) / observed : 0.0, corr.size(), good, corr.empty() ? 0.0 : double(good) / corr.size(),
-        on_part_corr, sec);
+        observed ? double(repeated) / observed : 0.0, corr.size(), good,
+        corr.empty() ? 0.0 : double(good) / corr.size(), on_part_corr, sec);
   }
   return 0;
 }

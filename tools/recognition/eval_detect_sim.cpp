@@ -46,8 +46,11 @@ int main(int argc, char** argv) {
     for (int s = 1; s <= num_seeds; ++s) seeds.push_back(s);
   }
   for (int s : seeds) engines.push_back(test::FuseEngine(static_cast<std::uint32_t>(s), voxel, 3, 3, threads));
-  std::printf("model points %zu, voxel %.4f m, %d engines (3x3 viewpoints)\n", model.size(), voxel, static_cast<int>(seeds.size()));
-  std::printf("| detector | successes (<= 1 cm, <= 2 deg) | mean / max t err of successes [mm] | mean / max r err of successes [deg] | mean time [s] | failed seeds | wrong verified |\n");
+  std::printf("model points %zu, voxel %.4f m, %d engines (3x3 viewpoints)\n", model.size(), voxel,
+              static_cast<int>(seeds.size()));
+  std::printf(
+      "| detector | successes (<= 1 cm, <= 2 deg) | mean / max t err of successes [mm] | mean / max r err of successes "
+      "[deg] | mean time [s] | failed seeds | wrong verified |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (auto method : methods) {
     auto config = test::EngineDetectConfig(method, voxel);
@@ -98,24 +101,27 @@ int main(int argc, char** argv) {
         max_r = std::max(max_r, e.rotation_deg);
       }
       std::fprintf(stderr,
-                   "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f free %.2f verified %d | scene pts %zu kp %zu/%zu corr %zu "
+                   "%s seed %d: %s t %.2f mm r %.2f deg score %.4f frac %.2f free %.2f verified %d | scene pts %zu kp "
+                   "%zu/%zu corr %zu "
                    "groups %zu hyps %zu inst %zu | %.2f s\n",
-                   vr::ToString(method).c_str(), seeds[s], good ? "OK  " : "FAIL", e.translation_m * 1e3, e.rotation_deg,
-                   inst.empty() ? -1.0 : inst.front().score, inst.empty() ? 0.0 : inst.front().surface_fraction,
-                   inst.empty() ? 0.0 : inst.front().free_space_fraction,
-                   inst.empty() ? 0 : int(inst.front().verified), st.scene_points, st.scene_keypoints,
-                   st.model_keypoints, st.correspondences, st.groups, st.hypotheses, inst.size(), sec);
+                   vr::ToString(method).c_str(), seeds[s], good ? "OK  " : "FAIL", e.translation_m * 1e3,
+                   e.rotation_deg, inst.empty() ? -1.0 : inst.front().score,
+                   inst.empty() ? 0.0 : inst.front().surface_fraction,
+                   inst.empty() ? 0.0 : inst.front().free_space_fraction, inst.empty() ? 0 : int(inst.front().verified),
+                   st.scene_points, st.scene_keypoints, st.model_keypoints, st.correspondences, st.groups,
+                   st.hypotheses, inst.size(), sec);
       if (std::getenv("EVAL_VERBOSE"))
         for (const auto& i : inst) {
           const auto ei = test::ErrorOf(i.T_scene_model, engines[s].T_world_part);
-          std::fprintf(stderr, "    t %.1f mm r %.1f deg score %.4f frac %.2f free %.2f verified %d inliers %zu group %zu\n",
+          std::fprintf(stderr,
+                       "    t %.1f mm r %.1f deg score %.4f frac %.2f free %.2f verified %d inliers %zu group %zu\n",
                        ei.translation_m * 1e3, ei.rotation_deg, i.score, i.surface_fraction, i.free_space_fraction,
                        int(i.verified), i.inliers, i.group_size);
         }
     }
     const double n_ok = std::max(1, ok);
-    std::printf("| %s | %d/%d | %.2f / %.2f | %.2f / %.2f | %.2f | %s | %d |\n", vr::ToString(method).c_str(), ok, num_seeds,
-                1e3 * sum_t / n_ok, 1e3 * max_t, sum_r / n_ok, max_r, sum_time / num_seeds,
+    std::printf("| %s | %d/%d | %.2f / %.2f | %.2f / %.2f | %.2f | %s | %d |\n", vr::ToString(method).c_str(), ok,
+                num_seeds, 1e3 * sum_t / n_ok, 1e3 * max_t, sum_r / n_ok, max_r, sum_time / num_seeds,
                 failed.empty() ? "-" : failed.c_str(), wrong_verified);
   }
   return 0;

@@ -54,7 +54,7 @@ class KdTree {
     // Leaf: [begin, end) range of tree_points_; inner: split dimension/value and children.
     int begin = 0;
     int end = 0;
-    int left = -1;   ///< child index in nodes_, -1 for a leaf
+    int left = -1;  ///< child index in nodes_, -1 for a leaf
     int right = -1;
     int split_dim = 0;
     double split_value = 0.0;

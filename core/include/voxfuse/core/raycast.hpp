@@ -6,15 +6,15 @@
 namespace voxfuse {
 
 struct RaycastConfig {
-  double min_depth_m = 0.1;     ///< rays start this far along the optical axis [m]
-  double max_depth_m = 10.0;    ///< and give up beyond [m]
-  float min_weight = 0.0f;      ///< voxels observed less than this count as unknown
-  double step_fraction = 0.8;   ///< step = step_fraction * |sdf|, at least half a voxel
-  int num_threads = 0;          ///< 0 = OpenMP default
+  double min_depth_m = 0.1;    ///< rays start this far along the optical axis [m]
+  double max_depth_m = 10.0;   ///< and give up beyond [m]
+  float min_weight = 0.0f;     ///< voxels observed less than this count as unknown
+  double step_fraction = 0.8;  ///< step = step_fraction * |sdf|, at least half a voxel
+  int num_threads = 0;         ///< 0 = OpenMP default
 };
 
 struct RaycastImage {
-  DepthImage depth;                          ///< z-depth in the camera frame [m], 0 = no hit
+  DepthImage depth;                             ///< z-depth in the camera frame [m], 0 = no hit
   std::vector<Eigen::Vector3f> normals_camera;  ///< per pixel, zero where no hit
 };
 

@@ -28,14 +28,17 @@ class VoxelCodec {
   static constexpr float kMaxWeight = 65535.0f * kWeightStep;  ///< 1023.98
 
   explicit VoxelCodec(double truncation_m)
-      : sdf_step_(static_cast<float>(truncation_m / 32767.0)), inv_sdf_step_(static_cast<float>(32767.0 / truncation_m)) {}
+      : sdf_step_(static_cast<float>(truncation_m / 32767.0)),
+        inv_sdf_step_(static_cast<float>(32767.0 / truncation_m)) {}
 
   /// Signed distance [m] of a packed value.
   float Sdf(std::int32_t v) const {
     return static_cast<float>(static_cast<std::int16_t>(static_cast<std::uint32_t>(v) >> 16)) * sdf_step_;
   }
   /// Weight of a packed value (0 = never observed).
-  static float Weight(std::int32_t v) { return static_cast<float>(static_cast<std::uint32_t>(v) & 0xffffu) * kWeightStep; }
+  static float Weight(std::int32_t v) {
+    return static_cast<float>(static_cast<std::uint32_t>(v) & 0xffffu) * kWeightStep;
+  }
   /// Packs sdf_m (clamped to +-truncation) and weight (clamped to [0, kMaxWeight]), each rounded to nearest.
   std::int32_t Pack(float sdf_m, float weight) const {
     // std::min/max (not fmin/fmax, which are library calls without -ffinite-math-only): inputs are finite.
@@ -128,9 +131,9 @@ class Volume {
 
 /// Trilinear sample of the SDF at a world point.
 struct SdfSample {
-  float sdf_m = 0.0f;          ///< interpolated signed distance [m]
-  Eigen::Vector3f gradient;    ///< analytic gradient of the trilinear interpolant [1] (d sdf / d world)
-  float weight = 0.0f;         ///< smallest weight of the 8 surrounding voxels
+  float sdf_m = 0.0f;        ///< interpolated signed distance [m]
+  Eigen::Vector3f gradient;  ///< analytic gradient of the trilinear interpolant [1] (d sdf / d world)
+  float weight = 0.0f;       ///< smallest weight of the 8 surrounding voxels
 };
 
 /// Samples a volume; holds an OpenVDB accessor, so make one per thread (cheap) and do not share it.

@@ -35,7 +35,7 @@ struct ElevationMapConfig {
   /// Local origin in world coordinates (double). Unset: IntegrateCloud() picks the first point, snapped down to
   /// a multiple of the cell size in x and y and to a whole metre in z.
   std::optional<Eigen::Vector3d> origin_world;
-  std::string units = "m";   ///< unit of world coordinates (written to GeoTIFF and map files)
+  std::string units = "m";  ///< unit of world coordinates (written to GeoTIFF and map files)
 };
 
 /// Inclusive cell index bounds; empty when i_min > i_max.

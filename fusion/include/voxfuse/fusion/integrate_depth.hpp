@@ -7,8 +7,8 @@
 namespace voxfuse {
 
 struct DepthIntegrationConfig {
-  double min_depth_m = 0.1;    ///< pixels with depth below this are invalid [m]
-  double max_depth_m = 5.0;    ///< pixels with depth above this are invalid [m]
+  double min_depth_m = 0.1;  ///< pixels with depth below this are invalid [m]
+  double max_depth_m = 5.0;  ///< pixels with depth above this are invalid [m]
   Weighting weighting = Weighting::kConstant;
   float max_weight = 256.0f;   ///< weights saturate here, so later observations can overwrite old ones
   bool space_carving = false;  ///< also clear (set to +truncation) voxels in front of the band, back to min_depth

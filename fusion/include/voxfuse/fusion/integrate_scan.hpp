@@ -4,7 +4,6 @@
 #include <voxfuse/core/volume.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
 
-
 namespace voxfuse {
 
 struct ScanIntegrationConfig {

@@ -40,9 +40,9 @@ void WriteDemGeoTiff(const std::filesystem::path& file, const DemRaster& dem);
 void WriteDemPng16(const std::filesystem::path& file, const DemRaster& dem);
 
 struct HillshadeConfig {
-  double azimuth_deg = 315.0;   ///< light from the north-west (clockwise from north)
-  double altitude_deg = 45.0;   ///< above the horizon
-  double z_factor = 1.0;        ///< vertical exaggeration
+  double azimuth_deg = 315.0;  ///< light from the north-west (clockwise from north)
+  double altitude_deg = 45.0;  ///< above the horizon
+  double z_factor = 1.0;       ///< vertical exaggeration
 };
 
 /// Colour preview: hypsometric tint (blue-green-brown-white by elevation) times Lambertian hillshade from

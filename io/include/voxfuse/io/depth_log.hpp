@@ -12,16 +12,16 @@
 namespace voxfuse::io {
 
 struct DepthFrame {
-  std::string depth_path;               ///< full path of the 16-bit depth PNG
-  double timestamp = 0.0;               ///< [s]; 7-Scenes has none, so frame index / 30 Hz
-  std::optional<Pose> T_world_camera;   ///< ground truth when known (missing or non-finite pose -> nullopt)
+  std::string depth_path;              ///< full path of the 16-bit depth PNG
+  double timestamp = 0.0;              ///< [s]; 7-Scenes has none, so frame index / 30 Hz
+  std::optional<Pose> T_world_camera;  ///< ground truth when known (missing or non-finite pose -> nullopt)
 };
 
 struct DepthLog {
-  PinholeCamera camera;        ///< depth camera intrinsics; width/height from the first depth PNG
-  double depth_scale = 1000.0; ///< PNG units per metre: 1000 for 7-Scenes (mm), 5000 for TUM
+  PinholeCamera camera;         ///< depth camera intrinsics; width/height from the first depth PNG
+  double depth_scale = 1000.0;  ///< PNG units per metre: 1000 for 7-Scenes (mm), 5000 for TUM
   std::vector<DepthFrame> frames;
-  std::string layout;          ///< "7scenes" or "tum"
+  std::string layout;  ///< "7scenes" or "tum"
 };
 
 /// 7-Scenes layout (also what WriteSevenScenesLog and `voxfuse simulate` produce):

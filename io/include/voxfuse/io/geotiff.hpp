@@ -13,12 +13,12 @@ struct GeoRaster {
   int width = 0;
   int height = 0;
   std::vector<std::vector<float>> bands;  ///< each width * height, row-major, row 0 = north
-  double top_left_x = 0.0;  ///< world x of the top-left corner of the top-left pixel
-  double top_left_y = 0.0;  ///< world y of that corner (the maximum y)
-  double pixel_size_x = 1.0;  ///< [world units]
-  double pixel_size_y = 1.0;  ///< positive; rows go south
-  float nodata = -9999.0f;    ///< written as GDAL_NODATA
-  int epsg = 0;               ///< projected CRS code; 0 = user-defined (32767)
+  double top_left_x = 0.0;                ///< world x of the top-left corner of the top-left pixel
+  double top_left_y = 0.0;                ///< world y of that corner (the maximum y)
+  double pixel_size_x = 1.0;              ///< [world units]
+  double pixel_size_y = 1.0;              ///< positive; rows go south
+  float nodata = -9999.0f;                ///< written as GDAL_NODATA
+  int epsg = 0;                           ///< projected CRS code; 0 = user-defined (32767)
   /// Linear unit of x, y and the values: "m" (EPSG 9001), "ft" (9002) or "us-ft" (9003).
   std::string linear_unit = "m";
   std::string citation = "voxfuse";  ///< GTCitationGeoKey text (ASCII)

@@ -26,7 +26,7 @@ struct KittiLog {
   std::vector<std::string> scan_paths;  ///< velodyne/*.bin, sorted by file name
   /// Ground-truth poses as given (T_world_cam: KITTI poses are of the left camera), empty when no poses file.
   std::vector<Pose> T_world_cam;
-  std::optional<Pose> T_cam_velo;       ///< calib.txt "Tr:" line (velodyne -> camera 0), when present
+  std::optional<Pose> T_cam_velo;  ///< calib.txt "Tr:" line (velodyne -> camera 0), when present
   /// Sensor poses T_world_velo = T_world_cam * T_cam_velo (T_cam_velo = identity without calib.txt).
   std::vector<Pose> T_world_velo;
 };

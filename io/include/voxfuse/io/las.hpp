@@ -14,24 +14,24 @@ namespace voxfuse::io {
 
 /// A length unit declared by the file's georeferencing (GeoTIFF keys or WKT).
 struct LasUnit {
-  std::string name;               ///< "metre", "US survey foot", "foot" or the WKT spelling
-  double metres_per_unit = 1.0;   ///< e.g. 0.30480060960121924 for the US survey foot
+  std::string name;              ///< "metre", "US survey foot", "foot" or the WKT spelling
+  double metres_per_unit = 1.0;  ///< e.g. 0.30480060960121924 for the US survey foot
 };
 
 struct LasHeaderInfo {
   int version_major = 1;
   int version_minor = 2;
-  int point_format = 0;             ///< 0-10
-  int record_length = 0;            ///< bytes per point record (may exceed the format's minimum: extra bytes)
-  std::uint64_t point_count = 0;    ///< from the 1.4 64-bit field when set, else the legacy 32-bit field
+  int point_format = 0;           ///< 0-10
+  int record_length = 0;          ///< bytes per point record (may exceed the format's minimum: extra bytes)
+  std::uint64_t point_count = 0;  ///< from the 1.4 64-bit field when set, else the legacy 32-bit field
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  Eigen::AlignedBox3d bounds;       ///< header min/max, file units (world coordinates, not local)
+  Eigen::AlignedBox3d bounds;  ///< header min/max, file units (world coordinates, not local)
   std::string system_identifier;
   std::string generating_software;
-  bool has_geotiff_keys = false;    ///< LASF_Projection 34735 present
-  bool has_wkt = false;             ///< LASF_Projection 2112 (OGC WKT) present
-  int epsg = 0;                     ///< ProjectedCSTypeGeoKey (3072) when present, else 0
+  bool has_geotiff_keys = false;           ///< LASF_Projection 34735 present
+  bool has_wkt = false;                    ///< LASF_Projection 2112 (OGC WKT) present
+  int epsg = 0;                            ///< ProjectedCSTypeGeoKey (3072) when present, else 0
   std::optional<LasUnit> horizontal_unit;  ///< ProjLinearUnitsGeoKey 3076 or the PROJCS UNIT of the WKT
   std::optional<LasUnit> vertical_unit;    ///< VerticalUnitsGeoKey 4099 or the VERT_CS UNIT of the WKT
 };
@@ -40,11 +40,11 @@ struct LasCloud {
   /// Local origin subtracted from every point, in file units: the header minimum rounded down to a whole unit
   /// (or LasReadConfig::origin). Coordinates of millions of units thus keep sub-millimetre precision as floats.
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> points;      ///< file units, relative to `origin`: world = origin + point
-  std::vector<std::uint8_t> classification; ///< ASPRS class per point (formats 0-5: low 5 bits)
+  std::vector<Eigen::Vector3d> points;       ///< file units, relative to `origin`: world = origin + point
+  std::vector<std::uint8_t> classification;  ///< ASPRS class per point (formats 0-5: low 5 bits)
   std::vector<std::uint16_t> intensity;
-  std::vector<double> gps_time;             ///< empty when the point format has none (0, 2)
-  std::vector<Eigen::Vector3f> colors;      ///< RGB in [0, 1] for formats 2, 3, 5, 7, 8, 10, else empty
+  std::vector<double> gps_time;         ///< empty when the point format has none (0, 2)
+  std::vector<Eigen::Vector3f> colors;  ///< RGB in [0, 1] for formats 2, 3, 5, 7, 8, 10, else empty
   LasHeaderInfo header;
   size_t size() const { return points.size(); }
 };

@@ -12,12 +12,12 @@ namespace voxfuse::io {
 
 /// What the file said, beside the points kept.
 struct PointCloudFileInfo {
-  std::string format;                ///< "pcd ascii", "pcd binary", "pcd binary_compressed", "ply ascii", ...
-  std::vector<std::string> fields;   ///< per-point fields / vertex properties in file order
-  size_t points_in_file = 0;         ///< POINTS (PCD) or vertex count (PLY)
-  size_t dropped_non_finite = 0;     ///< points dropped for a NaN/Inf coordinate (or normal, when normals are read)
-  int width = 0;                     ///< PCD WIDTH (organised clouds: image columns); PLY: points_in_file
-  int height = 1;                    ///< PCD HEIGHT
+  std::string format;               ///< "pcd ascii", "pcd binary", "pcd binary_compressed", "ply ascii", ...
+  std::vector<std::string> fields;  ///< per-point fields / vertex properties in file order
+  size_t points_in_file = 0;        ///< POINTS (PCD) or vertex count (PLY)
+  size_t dropped_non_finite = 0;    ///< points dropped for a NaN/Inf coordinate (or normal, when normals are read)
+  int width = 0;                    ///< PCD WIDTH (organised clouds: image columns); PLY: points_in_file
+  int height = 1;                   ///< PCD HEIGHT
 };
 
 struct PointCloudRead {
@@ -51,7 +51,8 @@ struct CloudWriteConfig {
 
 /// Binary little-endian PLY: x y z, nx ny nz (if HasNormals), red green blue uchar (if colours). Atomic.
 /// @throw voxfuse::Error naming the file when normals/colours do not match the point count or the write fails.
-void WritePointCloudPly(const std::filesystem::path& file, const PointCloud& cloud, const CloudWriteConfig& config = {});
+void WritePointCloudPly(const std::filesystem::path& file, const PointCloud& cloud,
+                        const CloudWriteConfig& config = {});
 
 /// PCD v0.7 DATA binary: x y z [normal_x normal_y normal_z] [rgb as packed F 4]; VIEWPOINT from T_cloud_sensor
 /// (identity when unset). Atomic. @throw voxfuse::Error naming the file.

@@ -11,10 +11,10 @@ namespace voxfuse::io {
 
 /// What a .vdb map holds, read from its header and grid descriptors without loading voxels.
 struct VolumeInfo {
-  VolumeConfig config;            ///< voxel_size_m, truncation_m and units from the file metadata
-  std::string voxfuse_version;    ///< version of the library that wrote the file
-  std::string created_utc;        ///< ISO 8601 time of writing, e.g. "2026-12-12T20:30:00Z"
-  bool has_color = false;         ///< a "color" grid is present
+  VolumeConfig config;                   ///< voxel_size_m, truncation_m and units from the file metadata
+  std::string voxfuse_version;           ///< version of the library that wrote the file
+  std::string created_utc;               ///< ISO 8601 time of writing, e.g. "2026-12-12T20:30:00Z"
+  bool has_color = false;                ///< a "color" grid is present
   std::uint64_t active_voxel_count = 0;  ///< active voxels of the "tsdf" grid (from OpenVDB's stats metadata)
 };
 

@@ -41,9 +41,9 @@ struct VerificationConfig {
   /// Cloud scenes: nearest-neighbour distances enter the score only up to this distance [m] (the analogue of
   /// the volume's truncation: model points with no scene point this close are unobserved, not misplaced); > 0.
   double cloud_max_distance_m = 0.02;
-  double max_score_m = 0.004;           ///< verified: score (mean |SDF| / mean NN distance) at most this [m]
-  double min_surface_fraction = 0.5;    ///< verified: at least this fraction of model points on the surface, [0, 1]
-  float min_weight = 1.0f;              ///< volume: SDF samples need this observation weight (>= 0)
+  double max_score_m = 0.004;         ///< verified: score (mean |SDF| / mean NN distance) at most this [m]
+  double min_surface_fraction = 0.5;  ///< verified: at least this fraction of model points on the surface, [0, 1]
+  float min_weight = 1.0f;            ///< volume: SDF samples need this observation weight (>= 0)
   /// Volume scenes: a transformed model point whose SDF is above this [m] (with weight >= min_weight) lies in
   /// space the sensor saw through: it contradicts the map. 0 = half the volume's truncation distance.
   double free_space_m = 0.0;
@@ -51,7 +51,7 @@ struct VerificationConfig {
   /// A wrong pose usually puts part of the model in front of (or beside) the scene surfaces, where the map is
   /// free; the true pose only where the model is occluded in the scene.
   double max_free_space_fraction = 0.05;
-  int num_threads = 0;                  ///< 0 = all cores (DetectPart passes its own)
+  int num_threads = 0;  ///< 0 = all cores (DetectPart passes its own)
 };
 
 struct DetectConfig {
@@ -61,13 +61,13 @@ struct DetectConfig {
   /// Normals for clouds that have none (plain-cloud scenes and models): PCA over radius_m [m], all neighbours.
   /// Ignored for volume scenes (the SDF gradient is the normal).
   NormalEstimationConfig normals;
-  ShotConfig shot;            ///< SHOT support radius on both sides [m]
-  MatchConfig match;          ///< squared descriptor distance threshold, matches per scene keypoint
-  GroupingConfig grouping;    ///< consensus epsilon [m] and minimum group size
+  ShotConfig shot;          ///< SHOT support radius on both sides [m]
+  MatchConfig match;        ///< squared descriptor distance threshold, matches per scene keypoint
+  GroupingConfig grouping;  ///< consensus epsilon [m] and minimum group size
   /// Estimate a pose for at most this many groups, largest first (ties: grouping order); 0 = all. Bounds the
   /// time on scenes with many matches; the true group is among the largest.
   size_t max_groups = 2000;
-  RansacConfig ransac;        ///< per-group RANSAC (inlier threshold [m], iterations; group g uses seed + g)
+  RansacConfig ransac;  ///< per-group RANSAC (inlier threshold [m], iterations; group g uses seed + g)
   /// Volume scenes, with `refine`: every RANSAC pose is pre-scored before the expensive refinement: a quick
   /// point-to-SDF refinement of a model subsample (every k-th model point, k = max(1, model points /
   /// prescore_points), so about this many points) on one level with every subsample point, then the fraction
@@ -79,8 +79,8 @@ struct DetectConfig {
   int prescore_max_iterations = 10;
   /// Refine at most this many hypotheses (best pre-score, else most RANSAC inliers, first); 0 = all.
   size_t max_hypotheses = 16;
-  bool refine = true;                   ///< false: report the RANSAC poses as they are (still scored)
-  SdfRegistrationConfig sdf_refinement; ///< volume scenes: refinement of the whole model on the SDF
+  bool refine = true;                    ///< false: report the RANSAC poses as they are (still scored)
+  SdfRegistrationConfig sdf_refinement;  ///< volume scenes: refinement of the whole model on the SDF
   /// Cloud scenes: point-to-plane ICP of the model onto the scene, coarse-to-fine from 1 cm to 5 mm, 20 steps
   /// per stage, Tukey kernel at the stage distance, model voxel-downsampled to 4 mm.
   IcpConfig icp_refinement = [] {
@@ -97,29 +97,29 @@ struct DetectConfig {
   /// until this many or fewer remain (spatially even); 0 = no cap. Verification still scores every model point.
   size_t max_refinement_points = 1000;
   VerificationConfig verification;
-  std::optional<Roi> roi;               ///< keep only scene points inside this region
+  std::optional<Roi> roi;  ///< keep only scene points inside this region
   /// Instances whose refined poses differ by less than both of these are one instance (the better is kept).
-  double merge_translation_m = 0.02;    ///< [m], >= 0
-  double merge_rotation_deg = 10.0;     ///< [deg], >= 0
-  int num_threads = 0;  ///< 0 = all cores, passed to every stage; results do not depend on it
+  double merge_translation_m = 0.02;  ///< [m], >= 0
+  double merge_rotation_deg = 10.0;   ///< [deg], >= 0
+  int num_threads = 0;                ///< 0 = all cores, passed to every stage; results do not depend on it
 };
 
 struct Instance {
   Pose T_scene_model = Pose::Identity();  ///< maps model points into the scene frame
-  double score = 0.0;             ///< mean |SDF| (volume) or mean truncated NN distance (cloud) [m]
-  double surface_fraction = 0.0;  ///< model points within near_surface_m of the scene surface
+  double score = 0.0;                     ///< mean |SDF| (volume) or mean truncated NN distance (cloud) [m]
+  double surface_fraction = 0.0;          ///< model points within near_surface_m of the scene surface
   double free_space_fraction = 0.0;  ///< volume scenes: model points in observed free space (see VerificationConfig)
-  size_t inliers = 0;             ///< RANSAC inliers of the group
-  size_t group_size = 0;          ///< correspondences in the geometric-consistency group
-  bool verified = false;          ///< passes both verification thresholds
+  size_t inliers = 0;                ///< RANSAC inliers of the group
+  size_t group_size = 0;             ///< correspondences in the geometric-consistency group
+  bool verified = false;             ///< passes both verification thresholds
 };
 
 /// Statistics of one run (sizes of the intermediate sets), for logs and tuning.
 struct DetectStats {
-  size_t scene_points = 0, model_points = 0;      ///< finite points with normals (scene after the ROI)
+  size_t scene_points = 0, model_points = 0;  ///< finite points with normals (scene after the ROI)
   size_t scene_keypoints = 0, model_keypoints = 0;
-  size_t correspondences = 0, groups = 0;         ///< descriptor matches; consistency groups (before max_groups)
-  size_t hypotheses = 0;                          ///< RANSAC poses refined (after max_hypotheses)
+  size_t correspondences = 0, groups = 0;  ///< descriptor matches; consistency groups (before max_groups)
+  size_t hypotheses = 0;                   ///< RANSAC poses refined (after max_hypotheses)
   /// Wall-clock seconds: surface + normals + keypoints, SHOT, matching, grouping + RANSAC + pre-score,
   /// refine + verify.
   double seconds_prepare = 0, seconds_shot = 0, seconds_match = 0, seconds_group = 0, seconds_refine = 0;

@@ -17,10 +17,10 @@ struct GlobalRegistrationConfig {
   /// Voxel-downsample both clouds first (one centroid per voxel) [m]; 0 = use them as they are. The
   /// keypoints, descriptors and ICP all run on the downsampled clouds.
   double voxel_m = 0.0;
-  NormalEstimationConfig normals;              ///< PCA normals when a cloud has none (radius [m])
-  KeypointConfig keypoints;                    ///< same detector on both clouds
-  ShotConfig shot;                             ///< support radius [m]
-  MatchConfig match;  ///< nearest model descriptor per scene descriptor, squared distance below 0.25
+  NormalEstimationConfig normals;  ///< PCA normals when a cloud has none (radius [m])
+  KeypointConfig keypoints;        ///< same detector on both clouds
+  ShotConfig shot;                 ///< support radius [m]
+  MatchConfig match;               ///< nearest model descriptor per scene descriptor, squared distance below 0.25
   /// Keep only mutual nearest neighbours (the source descriptor's nearest target descriptor is the one whose
   /// nearest source descriptor it is): removes most outliers before RANSAC.
   bool mutual_filter = true;

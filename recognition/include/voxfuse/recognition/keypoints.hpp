@@ -42,9 +42,9 @@ struct Harris3DConfig {
   double radius_m = 0.01;          ///< normal-covariance support [m]
   double non_max_radius_m = 0.01;  ///< suppression radius [m]; 0 disables non-maximum suppression
   Harris3DResponse response = Harris3DResponse::kHarris;
-  double k = 0.04;            ///< Harris trace weight
-  double threshold = 1e-4;    ///< minimum response (unitless; an ideal 3-plane corner gives 1/27 Harris, 1/3 Tomasi)
-  int min_neighbors = 5;      ///< points with fewer neighbours get no response
+  double k = 0.04;          ///< Harris trace weight
+  double threshold = 1e-4;  ///< minimum response (unitless; an ideal 3-plane corner gives 1/27 Harris, 1/3 Tomasi)
+  int min_neighbors = 5;    ///< points with fewer neighbours get no response
   int num_threads = 0;
 };
 

@@ -22,16 +22,16 @@ std::optional<Pose> FitRigidTransform(const std::vector<Eigen::Vector3d>& source
                                       const std::vector<double>& weights = {});
 
 struct RansacConfig {
-  int max_iterations = 1000;           ///< triples drawn
-  double inlier_threshold_m = 0.01;    ///< |T m - s| below this makes a correspondence an inlier [m]
-  size_t min_inliers = 3;              ///< fewer inliers after refitting = failure
+  int max_iterations = 1000;         ///< triples drawn
+  double inlier_threshold_m = 0.01;  ///< |T m - s| below this makes a correspondence an inlier [m]
+  size_t min_inliers = 3;            ///< fewer inliers after refitting = failure
   /// A triple is skipped before fitting when a model and scene pairwise distance differ by more than twice
   /// the inlier threshold (rigid motions preserve distances), or when two of its model points are closer
   /// than this [m] (a poorly conditioned fit).
   double min_sample_distance_m = 0.0;
   double early_stop_inlier_ratio = 1.0;  ///< stop once this fraction of correspondences are inliers
-  std::uint64_t seed = 0;              ///< triples come from a counter-based generator: same seed, same result
-  int num_threads = 1;                 ///< 0 = OpenMP default; result independent of the thread count
+  std::uint64_t seed = 0;                ///< triples come from a counter-based generator: same seed, same result
+  int num_threads = 1;                   ///< 0 = OpenMP default; result independent of the thread count
 };
 
 struct RansacResult {
@@ -48,7 +48,7 @@ struct RansacResult {
 /// @throw voxfuse::Error on out-of-range indices or a non-positive threshold.
 RansacResult EstimatePoseRansac(const std::vector<Eigen::Vector3d>& model_points,
                                 const std::vector<Eigen::Vector3d>& scene_points,
-                                const std::vector<Correspondence>& correspondences,
-                                const RansacConfig& config = {}, const std::vector<size_t>& subset = {});
+                                const std::vector<Correspondence>& correspondences, const RansacConfig& config = {},
+                                const std::vector<size_t>& subset = {});
 
 }  // namespace voxfuse::recognition

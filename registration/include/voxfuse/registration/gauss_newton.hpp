@@ -43,8 +43,7 @@ struct LinearSystem {
   }
   /// Adds a 3-vector residual e at transformed point q (Jacobian J = [I, -[q]x]) with information matrix M
   /// (symmetric 3x3) and weight w: H += w J^T M J, b += w J^T M e. Statistics count |r_stat| once.
-  void AddBlock(const Eigen::Vector3d& q, const Eigen::Matrix3d& M, const Eigen::Vector3d& e, double w,
-                double r_stat) {
+  void AddBlock(const Eigen::Vector3d& q, const Eigen::Matrix3d& M, const Eigen::Vector3d& e, double w, double r_stat) {
     // J^T M J with J = [I, -[q]x]: blocks M, M(-[q]x), ([q]x)M(-[q]x) written out to avoid 3x6 products.
     Eigen::Matrix3d Q;
     Q << 0, -q.z(), q.y(), q.z(), 0, -q.x(), -q.y(), q.x(), 0;
@@ -60,9 +59,12 @@ struct LinearSystem {
     ++rows;
   }
   LinearSystem& operator+=(const LinearSystem& o) {
-    H += o.H; b += o.b;
-    sum_abs_residual += o.sum_abs_residual; sum_sq_residual += o.sum_sq_residual;
-    rows += o.rows; points += o.points;
+    H += o.H;
+    b += o.b;
+    sum_abs_residual += o.sum_abs_residual;
+    sum_sq_residual += o.sum_sq_residual;
+    rows += o.rows;
+    points += o.points;
     return *this;
   }
   /// H with its lower triangle filled from the upper (AddRow updates only the upper triangle).

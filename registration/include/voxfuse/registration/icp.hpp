@@ -88,15 +88,15 @@ IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud&
 /// Minimises sum rho(|T s - t|) over nearest-neighbour pairs (s in source, t in target); unset distances are
 /// derived first (DeriveIcpDefaults). score = mean correspondence distance [m]; rmse over the same. Empty
 /// inputs return the initial pose with points_used = 0. @throw voxfuse::Error on an invalid config.
-RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpPointToPointConfig& config = {});
+RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
+                                   const IcpPointToPointConfig& config = {});
 
 /// Minimises sum rho(r) with r the residual of config.plane_objective, target normals used when present, else
 /// estimated by PCA (core PcaOfNeighbours) and oriented to target.T_cloud_sensor or the origin; points without
 /// a plane are skipped. Unset distances are derived first (DeriveIcpDefaults). score = mean |point-to-plane
 /// distance| [m]. @throw voxfuse::Error on an invalid config.
-RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target,
-                                   const Pose& T_target_source_init, const IcpPointToPlaneConfig& config = {});
+RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
+                                   const IcpPointToPlaneConfig& config = {});
 
 /// Point-to-plane ICP (n_t . e) of `source` points, used as given, against a target with normals and a kd-tree
 /// the caller built on exactly target.points, so that many calls against one target (e.g. every detection

@@ -10,7 +10,7 @@
 namespace voxfuse {
 
 struct SdfRegistrationConfig {
-  int max_iterations = 20;  ///< Gauss-Newton steps per coarse-to-fine level
+  int max_iterations = 20;                              ///< Gauss-Newton steps per coarse-to-fine level
   RobustKernel kernel{RobustKernelType::kHuber, 0.01};  ///< on the SDF residual [m]
   float min_weight = 1.0f;  ///< every one of the 8 voxels around a sample must have at least this weight
   /// Use a point only while |sdf| at its transformed position is below this [m]; 0 = 0.95 * truncation
@@ -18,9 +18,9 @@ struct SdfRegistrationConfig {
   double max_abs_sdf_m = 0.0;
   /// Point strides of the coarse-to-fine levels, coarsest first; the last should be 1.
   std::vector<int> subsampling_levels = {4, 2, 1};
-  double translation_eps_m = 1e-4;   ///< a level converges once an update moves less than this [m]
-  double rotation_eps_rad = 1e-4;    ///< and rotates less than this [rad]
-  int num_threads = 0;               ///< 0 = OpenMP default; results are identical for any count
+  double translation_eps_m = 1e-4;  ///< a level converges once an update moves less than this [m]
+  double rotation_eps_rad = 1e-4;   ///< and rotates less than this [rad]
+  int num_threads = 0;              ///< 0 = OpenMP default; results are identical for any count
 };
 
 /// Finds T_world_source minimising sum rho(sdf(T p)) over `points_source`, starting from T_world_source_init.

@@ -12,23 +12,23 @@ namespace voxfuse {
 
 struct TrackingConfig {
   SdfRegistrationConfig registration;  ///< point-to-SDF settings for every frame
-  int pixel_stride = 4;          ///< back-project every n-th pixel in u and v for registration
-  double scan_voxel_m = 0.0;     ///< lidar: voxel-downsample scan points for registration (0 = all) [m]
-  bool constant_velocity = true; ///< predict with the last inter-frame motion (else: the last pose)
+  int pixel_stride = 4;                ///< back-project every n-th pixel in u and v for registration
+  double scan_voxel_m = 0.0;           ///< lidar: voxel-downsample scan points for registration (0 = all) [m]
+  bool constant_velocity = true;       ///< predict with the last inter-frame motion (else: the last pose)
   /// A frame is lost when fewer than this fraction of its registration points land in the observed band...
   double min_used_fraction = 0.15;
-  size_t min_points_used = 200;  ///< ... or fewer than this many points are used ...
-  double max_score_m = 0.0;      ///< ... or the mean |sdf| exceeds this [m]; 0 = 0.5 * truncation
+  size_t min_points_used = 200;              ///< ... or fewer than this many points are used ...
+  double max_score_m = 0.0;                  ///< ... or the mean |sdf| exceeds this [m]; 0 = 0.5 * truncation
   DepthIntegrationConfig depth_integration;  ///< how tracked depth frames are fused
   ScanIntegrationConfig scan_integration;    ///< how tracked scans are fused
 };
 
 struct TrackingFrameResult {
   size_t frame_index = 0;
-  bool tracked = false;      ///< registration succeeded (always true for the first frame)
-  bool integrated = false;   ///< the frame was fused into the volume
+  bool tracked = false;                    ///< registration succeeded (always true for the first frame)
+  bool integrated = false;                 ///< the frame was fused into the volume
   Pose T_world_sensor = Pose::Identity();  ///< estimate (for a lost frame: the prediction)
-  RegistrationResult registration;          ///< empty for the first frame
+  RegistrationResult registration;         ///< empty for the first frame
   IntegrationStats integration;
 };
 

@@ -13,15 +13,15 @@ namespace voxfuse {
 Pose AlignRigid(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to);
 
 struct TrajectoryErrors {
-  size_t pairs = 0;             ///< associated poses evaluated
+  size_t pairs = 0;                  ///< associated poses evaluated
   Pose T_gt_est = Pose::Identity();  ///< alignment applied to the estimate for the ATE
-  double ate_rmse_m = 0.0;      ///< RMSE of aligned position errors [m]
+  double ate_rmse_m = 0.0;           ///< RMSE of aligned position errors [m]
   double ate_mean_m = 0.0;
   double ate_max_m = 0.0;
-  int rpe_delta = 1;            ///< frame delta of the relative errors
+  int rpe_delta = 1;  ///< frame delta of the relative errors
   size_t rpe_pairs = 0;
-  double rpe_trans_rmse_m = 0.0;   ///< RMSE of the translational relative error [m per delta]
-  double rpe_rot_rmse_deg = 0.0;   ///< RMSE of the rotational relative error angle [deg per delta]
+  double rpe_trans_rmse_m = 0.0;  ///< RMSE of the translational relative error [m per delta]
+  double rpe_rot_rmse_deg = 0.0;  ///< RMSE of the rotational relative error angle [deg per delta]
 };
 
 /// Compares pose i of `estimated` with pose i of `ground_truth` (already associated, same length).

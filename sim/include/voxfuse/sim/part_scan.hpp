@@ -13,7 +13,7 @@ struct VirtualScanConfig {
   DepthCameraConfig camera;  ///< the virtual depth camera (set noise_sigma_at_1m_m = 0 for an exact scan)
   /// Camera poses in the part frame; empty = ViewpointsAround(part bounds) with the defaults below.
   std::vector<Pose> T_part_cameras;
-  double view_distance_m = 0.8;      ///< default viewpoints: distance from the bounds centre [m], > 0
+  double view_distance_m = 0.8;  ///< default viewpoints: distance from the bounds centre [m], > 0
   /// Default viewpoints: directions from the part to the camera (any non-zero length); empty = 14 directions
   /// (the 6 axis directions and the 8 cube diagonals), seeing every side of a convex part.
   std::vector<Eigen::Vector3d> view_directions;
@@ -30,8 +30,8 @@ std::vector<Pose> ViewpointsAround(const Eigen::AlignedBox3d& bounds, double dis
                                    const std::vector<Eigen::Vector3d>& directions);
 
 /// Renders the part (a scene in its own frame, e.g. MakeOilFilterTriplet()) with RenderDepth from every camera
-/// (view v uses frame index v), back-projects every depth pixel into the part frame and merges them (no thinning); normals are
-/// the exact outward gradient of the scene's signed distance. The cloud is in the part frame, so a detected
+/// (view v uses frame index v), back-projects every depth pixel into the part frame and merges them (no thinning);
+/// normals are the exact outward gradient of the scene's signed distance. The cloud is in the part frame, so a detected
 /// T_scene_model is T_scene_part. @throw voxfuse::Error when no view sees the part.
 PointCloud VirtualScan(const Scene& part, const VirtualScanConfig& config = {});
 

@@ -6,12 +6,12 @@
 namespace voxfuse::sim {
 
 struct DepthCameraConfig {
-  PinholeCamera camera;                  ///< 640x480, f = 525 px by default
+  PinholeCamera camera;  ///< 640x480, f = 525 px by default
   double min_range_m = 0.3;
   double max_range_m = 5.0;
-  double noise_sigma_at_1m_m = 0.0015;   ///< Kinect-like: sigma(z) = noise_sigma_at_1m * z^2 [m]; 0 = exact
-  std::uint32_t seed = 0;                ///< noise seed (mixed with the frame index)
-  int num_threads = 0;                   ///< 0 = OpenMP default
+  double noise_sigma_at_1m_m = 0.0015;  ///< Kinect-like: sigma(z) = noise_sigma_at_1m * z^2 [m]; 0 = exact
+  std::uint32_t seed = 0;               ///< noise seed (mixed with the frame index)
+  int num_threads = 0;                  ///< 0 = OpenMP default
 };
 
 /// Depth image (z in metres, 0 = no return) of `scene` from T_world_camera (optical frame: x right, y down,
@@ -22,13 +22,13 @@ DepthImage RenderDepth(const Scene& scene, const DepthCameraConfig& config, cons
                        std::uint32_t frame_index = 0);
 
 struct LidarConfig {
-  int beams = 64;                  ///< vertical channels
-  int azimuth_steps = 2048;        ///< per revolution
+  int beams = 64;            ///< vertical channels
+  int azimuth_steps = 2048;  ///< per revolution
   double min_elevation_deg = -24.9;
   double max_elevation_deg = 2.0;
   double min_range_m = 0.5;
   double max_range_m = 100.0;
-  double noise_sigma_m = 0.01;     ///< Gaussian range noise; 0 = exact
+  double noise_sigma_m = 0.01;  ///< Gaussian range noise; 0 = exact
   std::uint32_t seed = 0;
   int num_threads = 0;
 };

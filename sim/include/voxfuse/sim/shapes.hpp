@@ -33,11 +33,8 @@ class Box final : public Shape {
 /// The solid outside an oriented box (a closed room seen from inside): SDF = -SDF(box).
 class InsideOutBox final : public Shape {
  public:
-  InsideOutBox(const Pose& T_world_box, const Eigen::Vector3d& half_extents_m)
-      : box_(T_world_box, half_extents_m) {}
-  double SignedDistance(const Eigen::Vector3d& p_world) const override {
-    return -box_.SignedDistance(p_world);
-  }
+  InsideOutBox(const Pose& T_world_box, const Eigen::Vector3d& half_extents_m) : box_(T_world_box, half_extents_m) {}
+  double SignedDistance(const Eigen::Vector3d& p_world) const override { return -box_.SignedDistance(p_world); }
   double Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
                    double t_max) const override {
     return box_.Intersect(origin, dir, t_min, t_max);
