@@ -51,11 +51,11 @@ TEST(FusionReal, SevenScenesRerenderMatchesInputDepth) {
     }
   }
   const double median = Median(errors);
-  std::printf(
-      "7-Scenes 150 frames @2cm: active %zu, %.1f B/voxel, rendered %.1f%% of valid pixels, median |err| "
-      "%.2f mm\n",
-      volume.ActiveVoxelCount(), static_cast<double>(volume.MemoryBytes()) / volume.ActiveVoxelCount(),
-      100.0 * hit / valid_in, 1000.0 * median);
+  RecordProperty("active_voxels", static_cast<int>(volume.ActiveVoxelCount()));
+  RecordProperty("bytes_per_voxel",
+                 std::to_string(static_cast<double>(volume.MemoryBytes()) / volume.ActiveVoxelCount()));
+  RecordProperty("rendered_fraction", std::to_string(static_cast<double>(hit) / valid_in));
+  RecordProperty("median_abs_error_mm", std::to_string(1000.0 * median));
   EXPECT_LE(median, voxel);           // issue's bar: median |rendered - input depth| <= one voxel
   EXPECT_GE(hit, valid_in * 9 / 10);  // and the map explains (nearly) every valid input pixel
 }
@@ -89,10 +89,9 @@ TEST(FusionReal, LidarPairFusesIntoOneConsistentMap) {
   IntegrateScan(map, source, T_target_source);
   size_t observed_fused = 0;
   const double fused = MedianAbsSdf(map, Transformed(source, T_target_source), &observed_fused);
-  std::printf(
-      "lidar pair: median |sdf| of source in target map %.1f mm (%zu pts), wrong pose %.1f mm, after "
-      "fusing both %.1f mm\n",
-      1000 * ok, observed_ok, 1000 * bad, 1000 * fused);
+  RecordProperty("median_abs_sdf_true_pose_mm", std::to_string(1000 * ok));
+  RecordProperty("median_abs_sdf_wrong_pose_mm", std::to_string(1000 * bad));
+  RecordProperty("median_abs_sdf_fused_mm", std::to_string(1000 * fused));
   EXPECT_GT(observed_ok, source.size() / 3);  // most of the source overlaps the target's observed space
   EXPECT_LE(ok, 0.5 * voxel);                 // consistent: within half a voxel of the target's surface
   EXPECT_GE(bad, 2.0 * ok);                   // and the check discriminates a 30 cm / 2 degree error

@@ -46,11 +46,12 @@ TEST_P(DepthSceneTest, MeshAccurateAndSurfaceCovered) {
   const auto samples = test::WellObserved(scene, visible, cam.camera, poses, 75.0, voxel, cam.max_range_m);
   const double covered = test::CoveredFraction(volume, samples);
   const double mesh_covered = test::MeshCoveredFraction(mesh, samples, voxel);
-  std::printf(
-      "[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f (mesh %.4f) of %zu samples (%zu visible), "
-      "%.1f B/voxel\n",
-      c.name, mesh.vertices.size(), mean_err, covered, mesh_covered, samples.size(), visible.size(),
-      static_cast<double>(volume.MemoryBytes()) / volume.ActiveVoxelCount());
+  RecordProperty("vertices", static_cast<int>(mesh.vertices.size()));
+  RecordProperty("mean_abs_sdf_vox", std::to_string(mean_err));
+  RecordProperty("covered", std::to_string(covered));
+  RecordProperty("mesh_covered", std::to_string(mesh_covered));
+  RecordProperty("bytes_per_voxel",
+                 std::to_string(static_cast<double>(volume.MemoryBytes()) / volume.ActiveVoxelCount()));
   EXPECT_LE(mean_err, 0.3);  // issue's bar: mesh within 0.3 voxel of the true surface on average
   // Issue's bar: 95% of the observed true surface within one voxel of the mesh, checked both literally
   // (point-to-triangle distance) and by the stricter TSDF proxy (all 8 stencil voxels observed, |sdf| <= 1 voxel).

@@ -96,8 +96,10 @@ TEST_P(ScanSceneTest, MeshAccurateAndHitsCovered) {
   const double covered_all = test::CoveredFraction(volume, truth);
   const std::vector<Eigen::Vector3d> observed = WellObservedHits(scene, truth, poses, voxel, lidar.max_range_m);
   const double covered = test::CoveredFraction(volume, observed);
-  std::printf("[%s] vertices %zu mean |sdf| %.3f vox, covered %.4f of %zu well-observed hits (%.4f of all %zu)\n",
-              c.name, mesh.vertices.size(), mean_err, covered, observed.size(), covered_all, truth.size());
+  RecordProperty("vertices", static_cast<int>(mesh.vertices.size()));
+  RecordProperty("mean_abs_sdf_vox", std::to_string(mean_err));
+  RecordProperty("covered_well_observed", std::to_string(covered));
+  RecordProperty("covered_all", std::to_string(covered_all));
   EXPECT_LE(mean_err, 0.3);  // issue's bar: mesh within 0.3 voxel of the true surface on average
   // Issue's bar: 95% of the observed true surface within one voxel of the mesh. Measured over the well-observed
   // hits: 97.3% on the room, 99.3% on the engine. Over every hit the engine measures 94.8-95.0% (93.6% with ray
