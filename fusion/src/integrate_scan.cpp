@@ -189,6 +189,26 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const double t_start_carve = config.min_range_m * inv_vs;
 
+  // Everything a ray may touch (band, corners, leaf rounding) must stay inside the index range: checked before
+  // any leaf coordinate is computed.
+  const long long n_points = static_cast<long long>(points_sensor.size());
+  double far = 0.0;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : far)
+  for (long long i = 0; i < n_points; ++i) {
+    const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
+    if (!p.allFinite()) continue;
+    const double r = p.norm();
+    if (r >= config.min_range_m && r <= config.max_range_m) far = std::max(far, r);
+  }
+  {
+    const double reach = far + volume.truncation_m() + 2.0 * kLeafDim * vs;
+    const Eigen::Vector3d o = T_world_sensor.translation();
+    Require(fusion_detail::InRange(o + Eigen::Vector3d::Constant(reach), inv_vs) &&
+                fusion_detail::InRange(o - Eigen::Vector3d::Constant(reach), inv_vs),
+            fn + ": the scan (up to " + std::to_string(reach) +
+                " m from the sensor) reaches beyond the volume's index range");
+  }
+
   // Pass 1 (parallel, contiguous blocks in point order): rays, and (leaf, ray) pairs for every leaf a ray's
   // band or the 8 corner voxels of its return reach.
   struct Pair {
@@ -255,15 +275,6 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   for (const auto& r : rays_of) rays.insert(rays.end(), r.begin(), r.end());
   stats.points = rays.size();
   if (rays.empty()) return stats;
-  // Everything a ray may touch (band, corners, leaf rounding) must stay inside the index range.
-  float far = 0.0f;
-  for (const Ray& ray : rays) far = std::max(far, ray.t1);
-  const double reach = far * vs + 2.0 * kLeafDim * vs;
-  const Eigen::Vector3d o = T_world_sensor.translation();
-  Require(fusion_detail::InRange(o + Eigen::Vector3d::Constant(reach), inv_vs) &&
-              fusion_detail::InRange(o - Eigen::Vector3d::Constant(reach), inv_vs),
-          fn + ": the scan (up to " + std::to_string(reach) +
-              " m from the sensor) reaches beyond the volume's index range");
 
   // Pass 2 (serial): dense leaf ids in first-touch order, then each leaf's rays in ray order (counting sort),
   // so the result does not depend on the thread count.

@@ -67,6 +67,16 @@ VolumeConfig ConfigFromMeta(const openvdb::MetaMap& meta, const fs::path& file) 
   return config;
 }
 
+// Maps from voxfuse 0.2 on record their size; older ones are read as they are.
+void RequireRecordedSize(const openvdb::MetaMap& meta, const fs::path& file) {
+  const auto bytes = meta.getMetadata<openvdb::Int64Metadata>("file_bytes");
+  if (!bytes) return;
+  const auto actual = static_cast<std::int64_t>(fs::file_size(file));
+  if (actual != bytes->value())
+    Fail(file, "truncated or altered map: " + std::to_string(actual) + " bytes, but it was written with " +
+                   std::to_string(bytes->value()));
+}
+
 std::string OptionalString(const openvdb::MetaMap& meta, const char* name) {
   const auto value = meta.getMetadata<openvdb::StringMetadata>(name);
   return value ? value->value() : std::string();
@@ -111,11 +121,21 @@ void SaveVolume(const Volume& volume, const fs::path& file) {
   meta.insertMeta("voxfuse_version", openvdb::StringMetadata(VOXFUSE_VERSION));
   meta.insertMeta("created_utc", openvdb::StringMetadata(NowIso8601Utc()));
 
+  // The file's own size goes into its metadata so a truncated copy is refused before OpenVDB reads a grid
+  // (its decompressors trust the stream's sizes). Written twice: the Int64 field has the same size either way.
   WriteAtomically(file, [&](const fs::path& temporary) {
     try {
-      openvdb::io::File vdb(temporary.string());
-      vdb.write(grids, meta);
-      vdb.close();
+      std::int64_t bytes = 0;
+      for (int pass = 0; pass < 2; ++pass) {
+        meta.removeMeta("file_bytes");
+        meta.insertMeta("file_bytes", openvdb::Int64Metadata(bytes));
+        openvdb::io::File vdb(temporary.string());
+        vdb.write(grids, meta);
+        vdb.close();
+        const auto written = static_cast<std::int64_t>(fs::file_size(temporary));
+        if (pass == 1 && written != bytes) Fail(file, "cannot write VDB file: its size changed between passes");
+        bytes = written;
+      }
     } catch (const openvdb::Exception& e) {
       Fail(file, std::string("cannot write VDB file: ") + e.what());
     }
@@ -128,6 +148,7 @@ Volume LoadVolume(const fs::path& file) {
   OpenOrFail(vdb, file);
   try {
     const VolumeConfig config = ConfigFromMeta(*vdb.getMetadata(), file);
+    RequireRecordedSize(*vdb.getMetadata(), file);
     Volume::Grid::Ptr grid;
     if (vdb.hasGrid(kPackedName)) {
       grid = openvdb::gridPtrCast<Volume::Grid>(vdb.readGrid(kPackedName));
@@ -169,6 +190,7 @@ VolumeInfo ReadVolumeInfo(const fs::path& file) {
     VolumeInfo info;
     const auto meta = vdb.getMetadata();
     info.config = ConfigFromMeta(*meta, file);
+    RequireRecordedSize(*meta, file);
     info.voxfuse_version = OptionalString(*meta, "voxfuse_version");
     info.created_utc = OptionalString(*meta, "created_utc");
     const bool packed = vdb.hasGrid(kPackedName);
