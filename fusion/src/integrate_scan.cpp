@@ -41,8 +41,8 @@ void ForEachCell(const float a[3], const float b[3], Fn&& fn) {
   int cell[3], end[3], step[3], left = 0;
   float t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
-    cell[k] = FloorInt((a[k]));
-    end[k] = FloorInt((b[k]));
+    cell[k] = FloorInt(a[k]);
+    end[k] = FloorInt(b[k]);
     const float d = b[k] - a[k];
     step[k] = end[k] > cell[k] ? 1 : (end[k] < cell[k] ? -1 : 0);
     left += std::abs(end[k] - cell[k]);
@@ -149,7 +149,7 @@ struct ScanKernel {
         });
       }
       // The 8 voxels the SDF at the return is interpolated from, so every return is observed by its cell.
-      const int ex = FloorInt((e[0])), ey = FloorInt((e[1])), ez = FloorInt((e[2]));
+      const int ex = FloorInt(e[0]), ey = FloorInt(e[1]), ez = FloorInt(e[2]);
       for (int c = 0; c < 8; ++c) {
         const int x = ex + (c & 1), y = ey + ((c >> 1) & 1), z = ez + ((c >> 2) & 1);
         if (x < 0 || y < 0 || z < 0 || x >= kLeafDim || y >= kLeafDim || z >= kLeafDim) continue;
@@ -184,7 +184,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const double vs = volume.voxel_size_m(), inv_vs = 1.0 / vs;
   const double trunc_vox = volume.truncation_m() * inv_vs;
   const Eigen::Vector3d o_idx = T_world_sensor.translation() * inv_vs;
-  const openvdb::Coord base(FloorInt((o_idx.x())), FloorInt((o_idx.y())), FloorInt((o_idx.z())));
+  const openvdb::Coord base(FloorInt(o_idx.x()), FloorInt(o_idx.y()), FloorInt(o_idx.z()));
   const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(base.x(), base.y(), base.z());
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const double t_start_carve = config.min_range_m * inv_vs;
@@ -251,7 +251,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
         const double o_k = o_rel[k] + (base[k] - bl[k]);  // sensor relative to bl [voxels]
         a[k] = static_cast<float>((o_k + ray.t0 * dir[k] + 0.5) / kLeafDim);
         b[k] = static_cast<float>((o_k + ray.t1 * dir[k] + 0.5) / kLeafDim);
-        corner[k] = FloorInt((o_k + r * inv_vs * dir[k]));
+        corner[k] = FloorInt(o_k + r * inv_vs * dir[k]);
       }
       const size_t first = pairs.size();
       // A straight segment never revisits a cell: the band's leaves are unique.
