@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <random>
 
 namespace voxfuse {
@@ -61,6 +62,36 @@ TEST(ExtractMesh, CoversTheWholeSphere) {
     for (const auto& v : mesh.vertices) best = std::min(best, (v - p).squaredNorm());
     EXPECT_LT(std::sqrt(best), kVoxel) << "a surface point has no mesh vertex within one voxel";
   }
+}
+
+TEST(ExtractMesh, ClosedSurfaceIsWatertightAndThreadCountFree) {
+  const Volume volume =
+      SphereVolume(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3)));
+  const TriangleMesh mesh = ExtractMesh(volume);
+  // Fully observed closed surface: every edge is shared by exactly two triangles, once in each direction
+  // (consistent winding), and no triangle is degenerate in its indices.
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : mesh.triangles) {
+    ASSERT_TRUE(t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    for (int j = 0; j < 3; ++j) ++directed[{t[j], t[(j + 1) % 3]}];
+  }
+  for (const auto& [edge, count] : directed) {
+    ASSERT_EQ(count, 1) << "edge " << edge.first << "-" << edge.second << " used twice in one direction";
+    ASSERT_EQ(directed.count({edge.second, edge.first}), 1u) << "boundary edge on a closed surface";
+  }
+  // Euler characteristic of a sphere: V - E + F = 2.
+  const long long v = static_cast<long long>(mesh.vertices.size());
+  const long long e = static_cast<long long>(directed.size()) / 2;
+  const long long f = static_cast<long long>(mesh.triangles.size());
+  EXPECT_EQ(v - e + f, 2);
+
+  MeshConfig one;
+  one.num_threads = 1;
+  const TriangleMesh single = ExtractMesh(volume, one);
+  ASSERT_EQ(single.vertices.size(), mesh.vertices.size());
+  ASSERT_EQ(single.triangles.size(), mesh.triangles.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) ASSERT_EQ(single.vertices[i], mesh.vertices[i]);
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) ASSERT_EQ(single.triangles[i], mesh.triangles[i]);
 }
 
 TEST(ExtractMesh, NoSurfaceWhereNothingWasObserved) {

@@ -8,11 +8,16 @@
 namespace voxfuse {
 
 struct MeshConfig {
-  float min_weight = 0.0f;  ///< keep triangles whose every vertex lies among voxels observed at least this much
+  float min_weight = 0.0f;        ///< a cube is meshed only if its 8 voxels are observed at least this much (> 0)
+  float max_jump_voxels = 2.0f;   ///< seams: as ZeroCrossingConfig::max_jump_voxels; cubes crossing one are skipped
+  int num_threads = 0;            ///< 0 = OpenMP default
 };
 
-/// Zero level set as a triangle mesh (OpenVDB's polygoniser, then triangles touching unobserved space dropped).
-/// Vertex normals are the normalised SDF gradient.
+/// Zero level set as a triangle mesh by marching cubes over every cube of 8 observed voxels: one vertex per zero
+/// crossing (shared by the cubes around its edge), triangles facing the positive side (free space). Ambiguous
+/// faces separate the negative corners, the same way from both cubes, so the mesh has no cracks where the volume
+/// is observed; it stops at unobserved space and at seams. Vertex normals: the normalised SDF gradient, or the
+/// mean face normal where the gradient's stencil is not observed. Same mesh for any thread count.
 TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config = {});
 
 struct ZeroCrossingConfig {
