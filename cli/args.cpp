@@ -1,5 +1,7 @@
 #include "args.hpp"
 
+#include <voxfuse/core/parallel.hpp>
+
 #include <cmath>
 #include <sstream>
 
@@ -99,14 +101,18 @@ double Args::GetPositive(const std::string& name) const {
 
 long Args::GetInt(const std::string& name) const {
   const std::string text = Get(name);
+  long value = 0;
   try {
     size_t used = 0;
-    long value = std::stol(text, &used);
+    value = std::stol(text, &used);
     if (used != text.size()) throw std::invalid_argument(text);
-    return value;
   } catch (const std::exception&) {
     throw UsageError("option --" + name + " expects an integer, got '" + text + "'");
   }
+  // Every command's --threads: checked here, before any work, with the flag's name.
+  if (name == "threads" && (value < 0 || value > kMaxThreads))
+    throw UsageError("option --threads must be in 0.." + std::to_string(kMaxThreads) + " (0 = all cores), got " + text);
+  return value;
 }
 
 }  // namespace voxfuse::cli

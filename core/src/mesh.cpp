@@ -91,6 +91,7 @@ struct CoordHash {
 TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config) {
   Require(std::isfinite(config.min_weight) && config.min_weight >= 0.0f,
           "ExtractMesh: min_weight must be finite and >= 0");
+  Require(config.max_jump_truncations > 0.0f, "ExtractMesh: max_jump_truncations must be positive");
   TriangleMesh mesh;
   if (volume.empty()) return mesh;
   const CaseTable& cases = Cases();
@@ -98,7 +99,7 @@ TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config) {
 
   ZeroCrossingConfig zc;
   zc.min_weight = config.min_weight;
-  zc.max_jump_voxels = config.max_jump_voxels;
+  zc.max_jump_voxels = config.max_jump_truncations * static_cast<float>(volume.truncation_m() / volume.voxel_size_m());
   zc.num_threads = config.num_threads;
   const std::vector<ZeroCrossing> crossings = FindZeroCrossings(volume, zc);
   if (crossings.empty()) return mesh;
@@ -120,8 +121,10 @@ TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config) {
     int lo = it->second.first, hi = it->second.second;
     while (lo < hi) {
       const int mid = (lo + hi) / 2;
-      if (edge_key(crossings[mid].voxel, crossings[mid].axis) < key) lo = mid + 1;
-      else hi = mid;
+      if (edge_key(crossings[mid].voxel, crossings[mid].axis) < key)
+        lo = mid + 1;
+      else
+        hi = mid;
     }
     return lo < it->second.second && edge_key(crossings[lo].voxel, crossings[lo].axis) == key ? lo : -1;
   };
@@ -197,7 +200,8 @@ TriangleMesh ExtractMesh(const Volume& volume, const MeshConfig& config) {
   const long long n = static_cast<long long>(mesh.vertices.size());
   mesh.vertex_normals.assign(mesh.vertices.size(), Eigen::Vector3d::Zero());
   for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d face = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const Eigen::Vector3d face =
+        (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
     for (int j = 0; j < 3; ++j) mesh.vertex_normals[t[j]] += face;
   }
 #pragma omp parallel num_threads(threads)

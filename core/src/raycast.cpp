@@ -6,6 +6,32 @@
 #include <cmath>
 
 namespace voxfuse {
+namespace {
+
+/// How far (in the ray's parameter) the ray o + t d (index coordinates) may jump because the tree holds nothing
+/// around o: a missing leaf (8^3 voxels) or a missing internal node (128^3, 4096^3) is skipped to its far side.
+/// Every point whose floor lies in an empty block samples as unobserved, so the jump cannot pass a hit. 0 when
+/// o's leaf exists.
+double EmptyBlockExit(const Volume::Grid::ConstAccessor& acc, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const openvdb::Coord ijk(static_cast<int>(std::floor(o.x())), static_cast<int>(std::floor(o.y())),
+                           static_cast<int>(std::floor(o.z())));
+  // Depth of the node that holds ijk's value: 3 = a leaf, 2 = a tile of a lower internal node (no leaf),
+  // 1 = of an upper internal node, 0 or -1 = the root (no upper node).
+  const int depth = acc.getValueDepth(ijk);
+  if (depth >= 3) return 0.0;
+  const int log2dim = depth == 2 ? 3 : depth == 1 ? 7 : 12;
+  double t = INFINITY;
+  for (int k = 0; k < 3; ++k) {
+    const double lo = static_cast<double>((ijk[k] >> log2dim) * (1 << log2dim));  // arithmetic shift: floor
+    if (d[k] > 1e-12)
+      t = std::min(t, (lo + (1 << log2dim) - o[k]) / d[k]);
+    else if (d[k] < -1e-12)
+      t = std::min(t, (lo - o[k]) / d[k]);
+  }
+  return std::isfinite(t) ? t + 1e-6 : 0.0;
+}
+
+}  // namespace
 
 RaycastImage Raycast(const Volume& volume, const PinholeCamera& camera, const Pose& T_world_camera,
                      const RaycastConfig& config) {
@@ -18,7 +44,7 @@ RaycastImage Raycast(const Volume& volume, const PinholeCamera& camera, const Po
   image.normals_camera.assign(static_cast<size_t>(camera.width) * camera.height, Eigen::Vector3f::Zero());
   if (volume.empty()) return image;
 
-  const double voxel = volume.voxel_size_m();
+  const double voxel = volume.voxel_size_m(), inv_voxel = 1.0 / voxel;
   const double unknown_step_m = std::max(voxel, 0.5 * volume.truncation_m());
   const Eigen::Matrix3d R = T_world_camera.linear();
   const Eigen::Vector3d origin = T_world_camera.translation();
@@ -27,21 +53,24 @@ RaycastImage Raycast(const Volume& volume, const PinholeCamera& camera, const Po
 #pragma omp parallel num_threads(threads)
   {
     SdfSampler sampler(volume);
+    auto acc = volume.grid().getConstAccessor();
 #pragma omp for schedule(dynamic, 4)
     for (int v = 0; v < camera.height; ++v) {
       for (int u = 0; u < camera.width; ++u) {
         const Eigen::Vector3d dir_camera = camera.RayDirection(u, v);  // z = 1: the ray parameter is z-depth
         const Eigen::Vector3d dir = R * dir_camera;
         const double metres_per_depth = dir.norm();
+        const Eigen::Vector3d dir_idx = dir * inv_voxel;
         double z = config.min_depth_m;
         double prev_z = z;
         float prev_sdf = 0.0f;
         bool have_prev_positive = false;
         while (z <= config.max_depth_m) {
-          const auto s = sampler.Sample(origin + z * dir, config.min_weight);
+          const Eigen::Vector3d p = origin + z * dir;
+          const auto s = sampler.Sample(p, config.min_weight);
           if (!s) {
             have_prev_positive = false;
-            z += unknown_step_m / metres_per_depth;
+            z += std::max(unknown_step_m / metres_per_depth, EmptyBlockExit(acc, p * inv_voxel, dir_idx));
             continue;
           }
           if (s->sdf_m < 0.0f) {

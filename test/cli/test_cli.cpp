@@ -65,6 +65,14 @@ TEST(Cli, BadArgumentsExitNonZeroWithAReason) {
   r = RunCli("simulate castle --out /tmp/voxfuse_never");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("unknown scene 'castle'"), std::string::npos) << r.output;
+  // An absurd thread count is refused before any work, for every command (it used to crash inside libgomp).
+  for (const char* command :
+       {"demo", "fuse --depth-log /nonexistent --out /tmp/voxfuse_never", "register --source a.ply --target b.ply",
+        "track --depth-log /nonexistent", "dem --cloud a.ply --cell 1 --out /tmp/voxfuse_never"}) {
+    r = RunCli(std::string(command) + " --threads 100000");
+    EXPECT_EQ(r.exit_code, 2) << command << ": " << r.output;
+    EXPECT_NE(r.output.find("--threads must be in 0..1024"), std::string::npos) << command << ": " << r.output;
+  }
 }
 
 TEST(Cli, InfoNamesMissingAndForeignFiles) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
 
@@ -104,6 +105,32 @@ TEST(ExtractMesh, NoSurfaceWhereNothingWasObserved) {
     EXPECT_GT(v.z(), -kVoxel);
     EXPECT_NEAR(v.norm(), kRadius, 0.5 * kVoxel);
   }
+}
+
+TEST(ExtractMesh, SeamsBetweenFrontAndBackBandsAreNotSurfaces) {
+  // An occlusion boundary: free space (+truncation) meets the back of another band (-0.9 truncation) with no
+  // band in between (y < 6), and beside it, apart, a true surface (a plane, 1 voxel per voxel; y >= 10).
+  Volume volume(VolumeConfig{kVoxel, 3 * kVoxel, "m"});
+  const float trunc = static_cast<float>(volume.truncation_m());
+  for (int x = 0; x < 16; ++x)
+    for (int y = 0; y < 16; ++y)
+      for (int z = 0; z < 16; ++z) {
+        if (y >= 6 && y < 10) continue;                            // unobserved gap: no cube spans both regions
+        const float sdf = y < 6 ? (x < 8 ? trunc : -0.9f * trunc)  // seam at x = 7.5
+                                : std::clamp((z - 7.5f) * static_cast<float>(kVoxel), -trunc, trunc);  // plane
+        volume.SetVoxel(openvdb::Coord(x, y, z), sdf, 1.0f);
+      }
+  const TriangleMesh mesh = ExtractMesh(volume);
+  ASSERT_FALSE(mesh.triangles.empty());
+  for (const auto& v : mesh.vertices) {
+    EXPECT_NEAR(v.z(), 7.5 * kVoxel, 1e-6);  // on the plane ...
+    EXPECT_GE(v.y(), 10.0 * kVoxel);         // ... and not on the seam
+  }
+  // With the seam rule relaxed past the jump (1.9 truncations), the seam is meshed as a wall at x = 7.5.
+  MeshConfig loose;
+  loose.max_jump_truncations = 2.0f;
+  const TriangleMesh walls = ExtractMesh(volume, loose);
+  EXPECT_GT(walls.triangles.size(), mesh.triangles.size());
 }
 
 TEST(ExtractSurfacePoints, PointsOnSphereWithGradientNormals) {

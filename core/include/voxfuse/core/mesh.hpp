@@ -8,9 +8,12 @@
 namespace voxfuse {
 
 struct MeshConfig {
-  float min_weight = 0.0f;        ///< a cube is meshed only if its 8 voxels are observed at least this much (> 0)
-  float max_jump_voxels = 2.0f;   ///< seams: as ZeroCrossingConfig::max_jump_voxels; cubes crossing one are skipped
-  int num_threads = 0;            ///< 0 = OpenMP default
+  float min_weight = 0.0f;  ///< a cube is meshed only if its 8 voxels are observed at least this much (> 0)
+  /// Seams: an edge whose SDF jumps by more than this many truncation distances joins a front band to a back
+  /// band (an occlusion boundary), and cubes with such an edge are not meshed. Surfaces seen at grazing angles
+  /// change by up to 1 / cos(angle) voxels per voxel, so a bound in voxels (ZeroCrossingConfig's) cuts them.
+  float max_jump_truncations = 1.5f;
+  int num_threads = 0;  ///< 0 = OpenMP default
 };
 
 /// Zero level set as a triangle mesh by marching cubes over every cube of 8 observed voxels: one vertex per zero

@@ -3,11 +3,24 @@
 // every parallel loop is an OpenMP pragma.
 #pragma once
 
+#include <voxfuse/core/error.hpp>
+
 #include <omp.h>
+
+#include <string>
 
 namespace voxfuse {
 
-/// The team size to request for a config's num_threads (> 0 taken as is, 0 = OpenMP default).
-inline int ThreadCount(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+/// Largest team a config may ask for: beyond it libgomp fails to create threads (or crashes) long before any
+/// machine has the cores.
+constexpr int kMaxThreads = 1024;
+
+/// The team size to request for a config's num_threads (> 0 taken as is, 0 or negative = OpenMP default).
+/// @throw voxfuse::Error when requested exceeds kMaxThreads.
+inline int ThreadCount(int requested) {
+  if (requested > kMaxThreads)
+    throw Error("num_threads " + std::to_string(requested) + " exceeds the limit of " + std::to_string(kMaxThreads));
+  return requested > 0 ? requested : omp_get_max_threads();
+}
 
 }  // namespace voxfuse
