@@ -8,7 +8,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <fstream>
 #include <string>
 
 namespace voxfuse::io {
@@ -41,11 +44,41 @@ void WriteOrFail(const fs::path& file, const cv::Mat& image) {
   });
 }
 
+// Checks a depth PNG's signature and IHDR chunk before any pixel is decoded, so a foreign file is named for what
+// it is and an absurd size is refused before its allocation.
+void CheckDepthPngHeader(const fs::path& file) {
+  detail::RequireRegularFile(file, "depth PNG");
+  std::ifstream in(file, std::ios::binary);
+  unsigned char h[26] = {};
+  in.read(reinterpret_cast<char*>(h), sizeof h);
+  const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() < 8 || !std::equal(signature, signature + 8, h)) {
+    const bool jpeg = in.gcount() >= 3 && h[0] == 0xff && h[1] == 0xd8 && h[2] == 0xff;
+    Fail(file, std::string("not a PNG file (no PNG signature") + (jpeg ? "; it is a JPEG)" : ")"));
+  }
+  if (in.gcount() < 26 || std::string(reinterpret_cast<const char*>(h + 12), 4) != "IHDR")
+    Fail(file, "truncated PNG: no IHDR chunk");
+  auto be32 = [&](int at) {
+    return static_cast<std::uint32_t>(h[at]) << 24 | static_cast<std::uint32_t>(h[at + 1]) << 16 |
+           static_cast<std::uint32_t>(h[at + 2]) << 8 | h[at + 3];
+  };
+  const std::uint64_t width = be32(16), height = be32(20);
+  if (width == 0 || height == 0 || width * height > kMaxDepthPixels)
+    Fail(file, "depth PNG of " + std::to_string(width) + "x" + std::to_string(height) + " pixels (at most " +
+                   std::to_string(kMaxDepthPixels) + " pixels are read)");
+  if (h[24] != 16)
+    Fail(file, "depth PNG must be 16-bit, this one is " + std::to_string(static_cast<int>(h[24])) + "-bit");
+  if (h[25] != 0)
+    Fail(file, "depth PNG must be single-channel (greyscale), this one has colour type " +
+                   std::to_string(static_cast<int>(h[25])));
+}
+
 }  // namespace
 
 DepthImage ReadDepthPng(const fs::path& file, double depth_scale) {
   if (!(depth_scale > 0.0) || !std::isfinite(depth_scale))
     Fail(file, "depth_scale must be positive, got " + std::to_string(depth_scale));
+  CheckDepthPngHeader(file);
   const cv::Mat raw = ReadOrFail(file, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
   if (raw.depth() != CV_16U)
     Fail(file, std::string("depth PNG must be 16-bit, this one is ") + (raw.depth() == CV_8U ? "8-bit" : "not 16-bit"));

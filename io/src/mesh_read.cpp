@@ -144,7 +144,12 @@ TriangleMesh ReadObj(const fs::path& file) {
         const auto index = detail::ParseOrFail<long long>(words[k].substr(0, words[k].find('/')), file, where);
         if (index == 0) Fail(file, where + ": OBJ indices start at 1");
         // 1-based; negative counts back from the latest vertex.
-        corners.push_back(index > 0 ? index - 1 : static_cast<long long>(mesh.vertices.size()) + index);
+        const long long n = static_cast<long long>(mesh.vertices.size());
+        const long long corner = index > 0 ? index - 1 : n + index;
+        if (corner < 0 || corner >= n)  // named as written in the file, not as the 0-based corner
+          Fail(file, where + ": face index " + std::to_string(index) + " outside the " + std::to_string(n) +
+                         " vertices defined so far");
+        corners.push_back(corner);
       }
       AddPolygon(mesh, corners, file, where);
     }

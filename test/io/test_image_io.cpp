@@ -59,6 +59,16 @@ TEST(ImageIo, DepthErrorsNameFile) {
   test::WriteBytes(junk, "not a png");
   ExpectErrorNaming([&] { ReadDepthPng(junk, 1000.0); }, junk);
   ExpectErrorNaming([&] { ReadDepthPng(grey8, 0.0); }, grey8, "depth_scale");
+  // A JPEG renamed .depth.png is named as a JPEG, not as an 8-bit PNG.
+  const auto jpeg = dir / "photo.depth.png";
+  cv::imwrite((dir / "photo.jpg").string(), cv::Mat(4, 4, CV_8UC1, cv::Scalar(9)));
+  std::filesystem::rename(dir / "photo.jpg", jpeg);
+  ExpectErrorNaming([&] { ReadDepthPng(jpeg, 1000.0); }, jpeg, "it is a JPEG");
+  // A header claiming 30000 x 30000 pixels is refused from its IHDR, before 1.8 GB would be decoded.
+  std::string huge("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\x75\x30\0\0\x75\x30\x10\0", 26);
+  const auto big = dir / "huge.png";
+  test::WriteBytes(big, huge + std::string(64, '\0'));
+  ExpectErrorNaming([&] { ReadDepthPng(big, 1000.0); }, big, "30000x30000");
 }
 
 TEST(ImageIo, RgbRoundTripIsExact) {

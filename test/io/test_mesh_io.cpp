@@ -143,6 +143,7 @@ TEST(MeshIo, ObjPolygonsSlashesNegativeIndices) {
   EXPECT_EQ(mesh.triangles[2], Eigen::Vector3i(0, 1, 4));
   test::WriteBytes(dir / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   ExpectErrorNaming([&] { ReadMesh(dir / "bad.obj"); }, dir / "bad.obj", "line 4");
+  ExpectErrorNaming([&] { ReadMesh(dir / "bad.obj"); }, dir / "bad.obj", "face index 9 outside");  // as written
   test::WriteBytes(dir / "two.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n");
   ExpectErrorNaming([&] { ReadMesh(dir / "two.obj"); }, dir / "two.obj", "need 3");
   ExpectErrorNaming([&] { ReadMesh(dir / "none.obj"); }, dir / "none.obj", "no such");

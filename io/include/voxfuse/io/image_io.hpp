@@ -3,13 +3,18 @@
 
 #include <voxfuse/core/types.hpp>
 
+#include <cstdint>
 #include <filesystem>
 
 namespace voxfuse::io {
 
+/// Largest depth image ReadDepthPng decodes (64 Mpixel: 256 MB as float; depth cameras give 0.3-2 Mpixel).
+constexpr std::uint64_t kMaxDepthPixels = 64ull << 20;
+
 /// Reads a 16-bit single-channel depth PNG and converts to metres: depth_m = value / depth_scale, with 0 kept as
 /// "invalid". `depth_scale` is units per metre (1000 for 7-Scenes millimetres, 5000 for TUM).
-/// @throw voxfuse::Error naming the file when missing, unreadable, not 16-bit, not single-channel, or when
+/// @throw voxfuse::Error naming the file when missing, not a PNG (a JPEG is named as such), unreadable, not
+/// 16-bit, not single-channel, larger than kMaxDepthPixels (checked from its header, before decoding), or when
 /// depth_scale is not positive.
 DepthImage ReadDepthPng(const std::filesystem::path& file, double depth_scale);
 
