@@ -31,8 +31,8 @@ int main(int argc, char** argv) {
       detector.gmm.components = std::atoi(argv[++i]);
     } else if (a == "--gmm-regularisation" && has_value) {
       detector.gmm.regularisation = std::atof(argv[++i]);
-    } else if (a == "--gmm-diagonal") {
-      detector.gmm.diagonal = true;
+    } else if (a == "--gmm-full") {
+      detector.gmm.diagonal = false;
     } else if (a == "--kmeans-clusters" && has_value) {
       detector.kmeans.clusters = std::atoi(argv[++i]);
     } else if (a == "--shrinkage" && has_value) {

@@ -48,7 +48,11 @@ Eigen::MatrixXd LogJoint(const Gmm& gmm, const std::vector<Factor>& factors, con
     const long rows = std::min(kBlock, n - begin);
     for (long c = 0; c < k; ++c) {
       Eigen::MatrixXd centred = (x.middleRows(begin, rows).rowwise() - gmm.means[c].transpose()).transpose();
-      factors[c].lower.triangularView<Eigen::Lower>().solveInPlace(centred);
+      if (gmm.diagonal) {
+        centred.array().colwise() /= factors[c].lower.diagonal().array();
+      } else {
+        factors[c].lower.triangularView<Eigen::Lower>().solveInPlace(centred);
+      }
       out.block(begin, c, rows, 1) =
           (factors[c].log_norm - 0.5 * centred.colwise().squaredNorm().array()).transpose().matrix();
     }
@@ -68,7 +72,11 @@ Eigen::VectorXd Normalise(Eigen::MatrixXd& joint) {
   return lse;
 }
 
-Eigen::MatrixXd Covariance(const Eigen::MatrixXd& centred, const Eigen::VectorXd& weights, double total) {
+Eigen::MatrixXd Covariance(const Eigen::MatrixXd& centred, const Eigen::VectorXd& weights, double total,
+                           bool diagonal) {
+  if (diagonal)  // only the variances: d instead of d^2 sums per row
+    return Eigen::MatrixXd((centred.array().square().colwise() * weights.array()).colwise().sum().transpose() / total)
+        .asDiagonal();
   return (centred.transpose() * weights.asDiagonal() * centred) / total;
 }
 
@@ -86,7 +94,7 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
   const int k = config.components;
   const Eigen::MatrixXd regulariser = config.regularisation * Eigen::MatrixXd::Identity(d, d);
   const Eigen::RowVectorXd data_mean = x.colwise().mean();
-  const Eigen::MatrixXd data_cov = Covariance(x.rowwise() - data_mean, Eigen::VectorXd::Ones(n), double(n));
+  const Eigen::MatrixXd data_cov = Covariance(x.rowwise() - data_mean, Eigen::VectorXd::Ones(n), double(n), config.diagonal);
   auto finish = [&](Eigen::MatrixXd c) {
     if (config.diagonal) c = Eigen::MatrixXd(c.diagonal().asDiagonal());
     return Eigen::MatrixXd(c + regulariser);
@@ -110,7 +118,7 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
     gmm.means.push_back(clusters.centres.row(c).transpose());
     gmm.weights[c] = std::max(count, 1.0) / static_cast<double>(n);
     gmm.covariances.push_back(count > static_cast<double>(d)
-                                  ? finish(Covariance(x.rowwise() - clusters.centres.row(c), member, count))
+                                  ? finish(Covariance(x.rowwise() - clusters.centres.row(c), member, count, config.diagonal))
                                   : finish(data_cov));
   }
   gmm.weights /= gmm.weights.sum();
@@ -131,7 +139,7 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
       }
       gmm.weights[c] = mass[c] / static_cast<double>(n);
       gmm.means[c] = (x.transpose() * resp.col(c)) / mass[c];
-      gmm.covariances[c] = finish(Covariance(x.rowwise() - gmm.means[c].transpose(), resp.col(c), mass[c]));
+      gmm.covariances[c] = finish(Covariance(x.rowwise() - gmm.means[c].transpose(), resp.col(c), mass[c], config.diagonal));
     }
     gmm.weights /= gmm.weights.sum();
   }

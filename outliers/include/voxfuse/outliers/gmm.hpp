@@ -10,7 +10,9 @@ namespace voxfuse::outliers {
 
 struct GmmConfig {
   int components = 3;          ///< >= 1, at most the number of training rows
-  bool diagonal = false;       ///< diagonal covariances instead of full ones
+  /// Diagonal covariances (the default) or full ones. On 1 s windows of a 72 s flight the full model's 3 x 171
+  /// covariance entries overfit (22 % of clean test windows flagged, bench/outliers/RESULTS.md); diagonal: 3 %.
+  bool diagonal = true;
   /// Added to every covariance diagonal after each M-step [data units^2]; keeps covariances invertible when a
   /// component collapses onto a few (near-)identical rows. 1e-3 in standardised units = 3 % of a unit std.
   double regularisation = 1e-3;
