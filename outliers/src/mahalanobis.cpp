@@ -22,11 +22,9 @@ MahalanobisModel FitMahalanobis(const Eigen::MatrixXd& x, const MahalanobisConfi
     // Ledoit & Wolf (2004), lemma 3.3: lambda = min(1, b^2 / d^2) with d^2 = ||S - mu I||^2 and
     // b^2 = 1/n^2 sum_i ||x_i x_i^T - S||^2 (Frobenius norms; constant factors cancel).
     const double d2 = (s - target).squaredNorm();
-    double b2 = 0;
-    for (long i = 0; i < n; ++i) {
-      const Eigen::VectorXd v = centred.row(i).transpose();
-      b2 += (v * v.transpose() - s).squaredNorm();
-    }
+    // sum_i ||x_i x_i^T - S||^2 = sum_i ||x_i||^4 - n ||S||^2, since sum_i x_i x_i^T = n S: O(n d), not O(n d^2).
+    const double b2_sum = centred.rowwise().squaredNorm().array().square().sum() - static_cast<double>(n) * s.squaredNorm();
+    double b2 = std::max(0.0, b2_sum);
     b2 /= static_cast<double>(n) * static_cast<double>(n);
     lambda = d2 > 0 ? std::min(1.0, b2 / d2) : 1.0;
   }

@@ -1,7 +1,7 @@
 voxfuse_add_test(test_io
   SOURCES test_atomic_file.cpp test_vdb_io.cpp test_image_io.cpp test_mesh_io.cpp test_trajectory_io.cpp
           test_depth_log.cpp test_point_cloud_io.cpp test_kitti.cpp
-          test_las.cpp
+          test_las.cpp test_imu_csv.cpp
   DEPS voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
 # DEM files (GeoTIFF, 16-bit PNG, hillshade, map files) from maps that fusion builds.
 if(TARGET voxfuse::fusion)
