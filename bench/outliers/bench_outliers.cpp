@@ -40,9 +40,9 @@ void BM_Score(benchmark::State& state) {
   const long half = Samples().rows() / 2;
   const Eigen::MatrixXd train = Samples().topRows(half), test = Samples().bottomRows(Samples().rows() - half);
   const DetectorConfig config = Config(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  Detector det = FitDetector(train, config);
-  det.model = det.model;  // the scoring threads come from the config below
-  for (auto _ : state) benchmark::DoNotOptimize(ScoreSamples(det, test));
+  const Detector det = FitDetector(train, config);
+  const int threads = static_cast<int>(state.range(1));
+  for (auto _ : state) benchmark::DoNotOptimize(ScoreSamples(det, test, threads));
   state.SetLabel(MethodName(config.method));
   state.counters["samples/s"] = benchmark::Counter(static_cast<double>(test.rows()), benchmark::Counter::kIsIterationInvariantRate);
 }

@@ -15,10 +15,11 @@ namespace {
 constexpr const char* kMagic = "voxfuse-outlier-model";
 constexpr int kVersion = 1;
 
-Eigen::VectorXd RawScore(const Detector& det, const Eigen::MatrixXd& z) {
-  if (const auto* g = std::get_if<Gmm>(&det.model)) return -GmmLogDensity(*g, z).array() - det.score_offset;
+Eigen::VectorXd RawScore(const Detector& det, const Eigen::MatrixXd& z, int num_threads) {
+  if (const auto* g = std::get_if<Gmm>(&det.model))
+    return -GmmLogDensity(*g, z, num_threads).array() - det.score_offset;
   if (const auto* m = std::get_if<MahalanobisModel>(&det.model)) return MahalanobisScore(*m, z);
-  return KMeansScore(std::get<KMeansModel>(det.model), z);
+  return KMeansScore(std::get<KMeansModel>(det.model), z, num_threads);
 }
 
 // --- text format -------------------------------------------------------------------------------------------------
@@ -162,7 +163,7 @@ Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& confi
     case Method::kMahalanobis: det.model = FitMahalanobis(z, config.mahalanobis); break;
     case Method::kKMeans: det.model = FitKMeans(z, config.kmeans); break;
   }
-  Eigen::VectorXd scores = RawScore(det, z);
+  Eigen::VectorXd scores = RawScore(det, z, config.method == Method::kGmm ? config.gmm.num_threads : config.kmeans.num_threads);
   if (config.method == Method::kGmm) {
     det.score_offset = scores.minCoeff();
     scores.array() -= det.score_offset;
@@ -171,14 +172,16 @@ Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& confi
   return det;
 }
 
-Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features) {
-  return RawScore(detector, standardised_features);
+Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features,
+                              int num_threads) {
+  return RawScore(detector, standardised_features, num_threads);
 }
 
-Eigen::VectorXd ScoreSamples(const Detector& detector, const Eigen::MatrixXd& samples) {
+Eigen::VectorXd ScoreSamples(const Detector& detector, const Eigen::MatrixXd& samples, int num_threads) {
   Require(samples.cols() == detector.channels, "outlier detector: fitted on " + std::to_string(detector.channels) +
                                                    " channels, given " + std::to_string(samples.cols()));
-  return RawScore(detector, Standardise(detector.standardiser, WindowFeatures(samples, detector.features)));
+  return RawScore(detector, Standardise(detector.standardiser, WindowFeatures(samples, detector.features)),
+                  num_threads);
 }
 
 void WriteDetector(std::ostream& out, const Detector& det) {

@@ -58,11 +58,13 @@ struct Detector {
 Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& config);
 
 /// Score of each standardised feature row: larger = more anomalous; >= 0 on the training data up to rounding.
-Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features);
+/// num_threads: GMM and k-means scoring (0 = OpenMP default); the results do not depend on it.
+Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features,
+                              int num_threads = 0);
 
 /// Score of every complete window of `samples` (row i = window ending at sample i + window - 1).
 /// @throw voxfuse::Error when samples has another channel count or fewer rows than one window.
-Eigen::VectorXd ScoreSamples(const Detector& detector, const Eigen::MatrixXd& samples);
+Eigen::VectorXd ScoreSamples(const Detector& detector, const Eigen::MatrixXd& samples, int num_threads = 0);
 
 /// The q-quantile of `values` by linear interpolation between order statistics (q in [0, 1]).
 double Quantile(Eigen::VectorXd values, double q);

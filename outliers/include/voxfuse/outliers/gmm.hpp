@@ -31,8 +31,8 @@ struct Gmm {
   int iterations = 0;
 };
 
-/// EM from k-means++ means (initial covariances: the data covariance, equal weights). Deterministic: the E-step is
-/// computed per row in parallel, the sums of the M-step serially. @throw voxfuse::Error on invalid config or data.
+/// EM started from k-means (k-means++ seeds, 20 Lloyd iterations): each cluster's share, mean and covariance.
+/// Deterministic: the E-step is computed per row in parallel, the sums of the M-step serially. @throw voxfuse::Error on invalid config or data.
 Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config);
 
 /// log p(x_i) under the mixture for each row of x [nats] (log-sum-exp over components).
