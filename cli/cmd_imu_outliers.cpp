@@ -61,6 +61,8 @@ int Run(const std::vector<std::string>& raw) {
   if (have_model == args.Has("train")) throw UsageError("give exactly one of --train and --model");
   if (!have_model && !args.Has("method")) throw UsageError("--method is required with --train");
   if (have_model && args.Has("save-model")) throw UsageError("--save-model needs --train (the model is loaded)");
+  if (have_model && (args.Has("quantile") || args.Has("seed")))
+    throw UsageError("--quantile and --seed apply when fitting; a --model keeps its own threshold");
   const long window = args.GetInt("window");
   if (window < 3) throw UsageError("--window must be >= 3, got " + std::to_string(window));
   const double quantile = args.GetDouble("quantile");

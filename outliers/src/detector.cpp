@@ -2,6 +2,8 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -20,6 +22,10 @@ Eigen::VectorXd RawScore(const Detector& det, const Eigen::MatrixXd& z, int num_
     return -GmmLogDensity(*g, z, num_threads).array() - det.score_offset;
   if (const auto* m = std::get_if<MahalanobisModel>(&det.model)) return MahalanobisScore(*m, z);
   return KMeansScore(std::get<KMeansModel>(det.model), z, num_threads);
+}
+
+bool PositiveDefinite(const Eigen::MatrixXd& m) {
+  return m.isApprox(m.transpose()) && Eigen::LLT<Eigen::MatrixXd>(m).info() == Eigen::Success;
 }
 
 // --- text format -------------------------------------------------------------------------------------------------
@@ -272,9 +278,11 @@ Detector ReadDetector(std::istream& in, const std::string& source) {
       if (k < 1 || !(s >> g.diagonal)) r.Fail("'components' needs a count >= 1 and a diagonal flag");
       r.End();
       g.weights = r.Vector("weights", k);
+      if ((g.weights.array() <= 0).any()) r.Fail("GMM weights must be positive");
       for (long c = 0; c < k; ++c) {
         g.means.push_back(r.Vector("mean", dim));
         g.covariances.push_back(r.Matrix("covariance", dim, dim));
+        if (!PositiveDefinite(g.covariances.back())) r.Fail("covariance is not positive definite");
       }
       det.model = std::move(g);
       break;
@@ -284,6 +292,7 @@ Detector ReadDetector(std::istream& in, const std::string& source) {
       m.shrinkage = r.Value<double>("shrinkage");
       m.mean = r.Vector("mean", dim);
       m.covariance = r.Matrix("covariance", dim, dim);
+      if (!PositiveDefinite(m.covariance)) r.Fail("covariance is not positive definite");
       det.model = std::move(m);
       break;
     }

@@ -97,6 +97,12 @@ TEST(Detector, BadModelFilesNameTheSource) {
   std::string bad_number = text;
   bad_number.replace(bad_number.find("threshold_margin 1") + 17, 1, "x");
   expect_error(bad_number, "line 8: 'threshold_margin' needs a value");
+  std::stringstream maha;
+  WriteDetector(maha, FitDetector(Stream(1000, 6), Config(Method::kMahalanobis)));
+  std::string not_spd = maha.str();
+  const size_t cov = not_spd.find("covariance 18 18 ") + 17;
+  not_spd.replace(cov, not_spd.find(' ', cov) - cov, "-5");  // a negative variance
+  expect_error(not_spd, "covariance is not positive definite");
 }
 
 TEST(Detector, QuantileAndMethodNames) {
