@@ -95,8 +95,8 @@ int Run(const std::vector<std::string>& raw) {
     const io::ImuLog train = io::ReadEurocImuCsv(args.Get("train"));
     train_samples = train.size();
     if (train.size() <= static_cast<size_t>(window))
-      throw Error(args.Get("train") + ": " + std::to_string(train.size()) +
-                  " samples, need more than one window of " + std::to_string(window));
+      throw Error(args.Get("train") + ": " + std::to_string(train.size()) + " samples, need more than one window of " +
+                  std::to_string(window));
     outliers::DetectorConfig config;
     config.method = method;
     config.features.window = static_cast<int>(window);
@@ -166,7 +166,8 @@ int Run(const std::vector<std::string>& raw) {
   return 0;
 }
 
-const bool kRegistered = RegisterCommand({"imu-outliers", "flag anomalous windows of an IMU log (GMM, Mahalanobis, k-means)", Run});
+const bool kRegistered =
+    RegisterCommand({"imu-outliers", "flag anomalous windows of an IMU log (GMM, Mahalanobis, k-means)", Run});
 
 }  // namespace
 }  // namespace voxfuse::cli

@@ -32,7 +32,8 @@ void BM_Fit(benchmark::State& state) {
   const DetectorConfig config = Config(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   for (auto _ : state) benchmark::DoNotOptimize(FitDetector(train, config));
   state.SetLabel(MethodName(config.method));
-  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(train.rows()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] =
+      benchmark::Counter(static_cast<double>(train.rows()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_Score(benchmark::State& state) {
@@ -44,11 +45,20 @@ void BM_Score(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   for (auto _ : state) benchmark::DoNotOptimize(ScoreSamples(det, test, threads));
   state.SetLabel(MethodName(config.method));
-  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(test.rows()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] =
+      benchmark::Counter(static_cast<double>(test.rows()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 }  // namespace
 
-BENCHMARK(BM_Fit)->ArgNames({"method", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Score)->ArgNames({"method", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Fit)
+    ->ArgNames({"method", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Score)
+    ->ArgNames({"method", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_MAIN();

@@ -87,8 +87,8 @@ int main(int argc, char** argv) {
           ++count;
         }
         std::printf("| %s | %s | %.3f | %.3f | %.3f | %.3f |\n", MethodName(m).c_str(),
-                    FaultKindName(static_cast<FaultKind>(k)).c_str(), recall / count, precision / count,
-                    perf / count, worst);
+                    FaultKindName(static_cast<FaultKind>(k)).c_str(), recall / count, precision / count, perf / count,
+                    worst);
         perf_sum += perf / count;
         ++perf_count;
       }

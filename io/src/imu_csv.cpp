@@ -66,8 +66,8 @@ ImuLog ReadEurocImuCsv(const fs::path& file, const ImuCsvOptions& options) {
   for (size_t i = 0; i < steps.size(); ++i)
     if (static_cast<double>(steps[i]) > options.max_gap_factor * median)
       Fail(file, "line " + std::to_string(line_numbers[i + 1]) + ": gap of " +
-                     std::to_string(static_cast<double>(steps[i]) * 1e-6) + " ms after the previous sample (median step " +
-                     std::to_string(median * 1e-6) + " ms)");
+                     std::to_string(static_cast<double>(steps[i]) * 1e-6) +
+                     " ms after the previous sample (median step " + std::to_string(median * 1e-6) + " ms)");
   ImuLog log;
   log.timestamps_ns = std::move(stamps);
   log.samples = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>>(

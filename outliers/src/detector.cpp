@@ -105,8 +105,8 @@ class Reader {
     auto& s = Line(key);
     const long r = Count(s, key), c = Count(s, key);
     if ((rows >= 0 && r != rows) || (cols >= 0 && c != cols))
-      Fail("'" + key + "' is " + std::to_string(r) + " x " + std::to_string(c) + ", expected " +
-           std::to_string(rows) + " x " + std::to_string(cols));
+      Fail("'" + key + "' is " + std::to_string(r) + " x " + std::to_string(c) + ", expected " + std::to_string(rows) +
+           " x " + std::to_string(cols));
     Eigen::MatrixXd m(r, c);
     for (long i = 0; i < r; ++i)
       for (long j = 0; j < c; ++j) m(i, j) = Number(s, key);
@@ -125,9 +125,12 @@ class Reader {
 
 std::string MethodName(Method method) {
   switch (method) {
-    case Method::kGmm: return "gmm";
-    case Method::kMahalanobis: return "mahalanobis";
-    case Method::kKMeans: return "kmeans";
+    case Method::kGmm:
+      return "gmm";
+    case Method::kMahalanobis:
+      return "mahalanobis";
+    case Method::kKMeans:
+      return "kmeans";
   }
   return "unknown";
 }
@@ -152,9 +155,9 @@ Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& confi
   Require(config.threshold_quantile > 0 && config.threshold_quantile <= 1,
           "DetectorConfig::threshold_quantile must be in (0, 1]");
   Require(config.threshold_margin >= 1, "DetectorConfig::threshold_margin must be >= 1");
-  Require(samples.rows() > config.features.window,
-          "outlier detector: " + std::to_string(samples.rows()) + " training samples, need more than one window of " +
-              std::to_string(config.features.window));
+  Require(samples.rows() > config.features.window, "outlier detector: " + std::to_string(samples.rows()) +
+                                                       " training samples, need more than one window of " +
+                                                       std::to_string(config.features.window));
   Detector det;
   det.method = config.method;
   det.features = config.features;
@@ -165,11 +168,18 @@ Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& confi
   det.standardiser = FitStandardiser(features, config.min_scale);
   const Eigen::MatrixXd z = Standardise(det.standardiser, features);
   switch (config.method) {
-    case Method::kGmm: det.model = FitGmm(z, config.gmm); break;
-    case Method::kMahalanobis: det.model = FitMahalanobis(z, config.mahalanobis); break;
-    case Method::kKMeans: det.model = FitKMeans(z, config.kmeans); break;
+    case Method::kGmm:
+      det.model = FitGmm(z, config.gmm);
+      break;
+    case Method::kMahalanobis:
+      det.model = FitMahalanobis(z, config.mahalanobis);
+      break;
+    case Method::kKMeans:
+      det.model = FitKMeans(z, config.kmeans);
+      break;
   }
-  Eigen::VectorXd scores = RawScore(det, z, config.method == Method::kGmm ? config.gmm.num_threads : config.kmeans.num_threads);
+  Eigen::VectorXd scores =
+      RawScore(det, z, config.method == Method::kGmm ? config.gmm.num_threads : config.kmeans.num_threads);
   if (config.method == Method::kGmm) {
     det.score_offset = scores.minCoeff();
     scores.array() -= det.score_offset;
@@ -178,8 +188,7 @@ Detector FitDetector(const Eigen::MatrixXd& samples, const DetectorConfig& confi
   return det;
 }
 
-Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features,
-                              int num_threads) {
+Eigen::VectorXd ScoreFeatures(const Detector& detector, const Eigen::MatrixXd& standardised_features, int num_threads) {
   return RawScore(detector, standardised_features, num_threads);
 }
 
@@ -199,8 +208,8 @@ void WriteDetector(std::ostream& out, const Detector& det) {
       << "method " << MethodName(det.method) << '\n'
       << "channels " << det.channels << '\n'
       << "window " << f.window << '\n'
-      << "feature_groups " << f.mean << ' ' << f.log_variance << ' ' << f.log_diff_energy << ' '
-      << f.log_max_diff << ' ' << f.repeats << '\n'
+      << "feature_groups " << f.mean << ' ' << f.log_variance << ' ' << f.log_diff_energy << ' ' << f.log_max_diff
+      << ' ' << f.repeats << '\n'
       << "variance_floor " << f.variance_floor << '\n'
       << "threshold_quantile " << det.threshold_quantile << '\n'
       << "threshold_margin " << det.threshold_margin << '\n'
@@ -236,8 +245,8 @@ Detector ReadDetector(std::istream& in, const std::string& source) {
     std::istringstream s(first.substr(std::string(kMagic).size()));
     int version = 0;
     if (!(s >> version) || version != kVersion)
-      throw Error(source + ": unsupported outlier model version (this build reads version " +
-                  std::to_string(kVersion) + ")");
+      throw Error(source + ": unsupported outlier model version (this build reads version " + std::to_string(kVersion) +
+                  ")");
   }
   Detector det;
   const std::string method = r.Value<std::string>("method");

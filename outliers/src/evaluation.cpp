@@ -49,8 +49,8 @@ EvaluationResult Evaluate(const Eigen::MatrixXd& samples, const std::vector<Meth
   const long n = samples.rows();
   const long train_rows = static_cast<long>(config.train_fraction * static_cast<double>(n));
   const int w = detector.features.window;
-  Require(train_rows > w && n - train_rows > w, "evaluation: log of " + std::to_string(n) +
-                                                    " samples too short to split into train and test windows");
+  Require(train_rows > w && n - train_rows > w,
+          "evaluation: log of " + std::to_string(n) + " samples too short to split into train and test windows");
   const Eigen::MatrixXd train = samples.topRows(train_rows);
   const Eigen::MatrixXd test = samples.bottomRows(n - train_rows);
   EvaluationResult result;
@@ -59,10 +59,10 @@ EvaluationResult Evaluate(const Eigen::MatrixXd& samples, const std::vector<Meth
     dc.method = method;
     const auto start = std::chrono::steady_clock::now();
     const Detector det = FitDetector(train, dc);
-    result.fit_seconds.emplace_back(
-        method, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    result.clean.emplace_back(method, CountFlags(ScoreSamples(det, test), det.threshold,
-                                                 WindowLabels({}, test.rows(), w)));
+    result.fit_seconds.emplace_back(method,
+                                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    result.clean.emplace_back(method,
+                              CountFlags(ScoreSamples(det, test), det.threshold, WindowLabels({}, test.rows(), w)));
     for (int k = 0; k < kFaultKindCount; ++k) {
       const auto kind = static_cast<FaultKind>(k);
       for (std::uint64_t seed : config.seeds) {

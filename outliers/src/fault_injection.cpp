@@ -39,12 +39,18 @@ Eigen::Vector3d GravityBefore(const Eigen::MatrixXd& s, long begin, long span) {
 
 long Duration(FaultKind kind, const FaultConfig& c, detail::Random& random) {
   switch (kind) {
-    case FaultKind::kImpact: return random.Integer(c.impact_min, c.impact_max);
-    case FaultKind::kTilt: return random.Integer(c.tilt_min, c.tilt_max);
-    case FaultKind::kSkid: return random.Integer(c.skid_min, c.skid_max);
-    case FaultKind::kFrozen: return random.Integer(c.frozen_min, c.frozen_max);
-    case FaultKind::kGyroNoise: return random.Integer(c.gyro_noise_min, c.gyro_noise_max);
-    case FaultKind::kSpike: return 1;
+    case FaultKind::kImpact:
+      return random.Integer(c.impact_min, c.impact_max);
+    case FaultKind::kTilt:
+      return random.Integer(c.tilt_min, c.tilt_max);
+    case FaultKind::kSkid:
+      return random.Integer(c.skid_min, c.skid_max);
+    case FaultKind::kFrozen:
+      return random.Integer(c.frozen_min, c.frozen_max);
+    case FaultKind::kGyroNoise:
+      return random.Integer(c.gyro_noise_min, c.gyro_noise_max);
+    case FaultKind::kSpike:
+      return 1;
   }
   return 1;
 }
@@ -128,12 +134,18 @@ void Apply(Eigen::MatrixXd& s, const Fault& f, const FaultConfig& c, detail::Ran
 
 std::string FaultKindName(FaultKind kind) {
   switch (kind) {
-    case FaultKind::kImpact: return "impact";
-    case FaultKind::kTilt: return "tilt";
-    case FaultKind::kSkid: return "skid";
-    case FaultKind::kFrozen: return "frozen";
-    case FaultKind::kGyroNoise: return "gyro_noise";
-    case FaultKind::kSpike: return "spike";
+    case FaultKind::kImpact:
+      return "impact";
+    case FaultKind::kTilt:
+      return "tilt";
+    case FaultKind::kSkid:
+      return "skid";
+    case FaultKind::kFrozen:
+      return "frozen";
+    case FaultKind::kGyroNoise:
+      return "gyro_noise";
+    case FaultKind::kSpike:
+      return "spike";
   }
   return "unknown";
 }

@@ -26,11 +26,12 @@ std::vector<Factor> Factorise(const Gmm& gmm) {
   std::vector<Factor> factors(gmm.means.size());
   for (size_t k = 0; k < gmm.means.size(); ++k) {
     Eigen::LLT<Eigen::MatrixXd> llt(gmm.covariances[k]);
-    Require(llt.info() == Eigen::Success, "GMM: covariance of component " + std::to_string(k) +
-                                              " is not positive definite");
+    Require(llt.info() == Eigen::Success,
+            "GMM: covariance of component " + std::to_string(k) + " is not positive definite");
     factors[k].lower = llt.matrixL();
     const double log_det = 2.0 * factors[k].lower.diagonal().array().log().sum();
-    factors[k].log_norm = std::log(gmm.weights[static_cast<long>(k)]) - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
+    factors[k].log_norm =
+        std::log(gmm.weights[static_cast<long>(k)]) - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
   }
   return factors;
 }
@@ -94,7 +95,8 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
   const int k = config.components;
   const Eigen::MatrixXd regulariser = config.regularisation * Eigen::MatrixXd::Identity(d, d);
   const Eigen::RowVectorXd data_mean = x.colwise().mean();
-  const Eigen::MatrixXd data_cov = Covariance(x.rowwise() - data_mean, Eigen::VectorXd::Ones(n), double(n), config.diagonal);
+  const Eigen::MatrixXd data_cov =
+      Covariance(x.rowwise() - data_mean, Eigen::VectorXd::Ones(n), double(n), config.diagonal);
   auto finish = [&](Eigen::MatrixXd c) {
     if (config.diagonal) c = Eigen::MatrixXd(c.diagonal().asDiagonal());
     return Eigen::MatrixXd(c + regulariser);
@@ -117,9 +119,9 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
     const double count = member.sum();
     gmm.means.push_back(clusters.centres.row(c).transpose());
     gmm.weights[c] = std::max(count, 1.0) / static_cast<double>(n);
-    gmm.covariances.push_back(count > static_cast<double>(d)
-                                  ? finish(Covariance(x.rowwise() - clusters.centres.row(c), member, count, config.diagonal))
-                                  : finish(data_cov));
+    gmm.covariances.push_back(count > static_cast<double>(d) ? finish(Covariance(x.rowwise() - clusters.centres.row(c),
+                                                                                 member, count, config.diagonal))
+                                                             : finish(data_cov));
   }
   gmm.weights /= gmm.weights.sum();
 
@@ -139,7 +141,8 @@ Gmm FitGmm(const Eigen::MatrixXd& x, const GmmConfig& config) {
       }
       gmm.weights[c] = mass[c] / static_cast<double>(n);
       gmm.means[c] = (x.transpose() * resp.col(c)) / mass[c];
-      gmm.covariances[c] = finish(Covariance(x.rowwise() - gmm.means[c].transpose(), resp.col(c), mass[c], config.diagonal));
+      gmm.covariances[c] =
+          finish(Covariance(x.rowwise() - gmm.means[c].transpose(), resp.col(c), mass[c], config.diagonal));
     }
     gmm.weights /= gmm.weights.sum();
   }

@@ -11,8 +11,8 @@ namespace voxfuse::outliers {
 namespace {
 
 // Nearest centre and its squared distance for every row.
-void Assign(const Eigen::MatrixXd& x, const Eigen::MatrixXd& centres, Eigen::VectorXi& label,
-            Eigen::VectorXd& dist2, int num_threads) {
+void Assign(const Eigen::MatrixXd& x, const Eigen::MatrixXd& centres, Eigen::VectorXi& label, Eigen::VectorXd& dist2,
+            int num_threads) {
   const long n = x.rows();
   label.resize(n);
   dist2.resize(n);
@@ -61,9 +61,9 @@ Eigen::MatrixXd KMeansPlusPlusSeeds(const Eigen::MatrixXd& x, int k, std::uint64
 
 KMeansModel FitKMeans(const Eigen::MatrixXd& x, const KMeansConfig& config) {
   Require(x.rows() >= 1 && x.cols() >= 1, "k-means: no data");
-  Require(config.clusters >= 1 && config.clusters <= x.rows(),
-          "KMeansConfig::clusters must be in [1, " + std::to_string(x.rows()) + "], got " +
-              std::to_string(config.clusters));
+  Require(config.clusters >= 1 && config.clusters <= x.rows(), "KMeansConfig::clusters must be in [1, " +
+                                                                   std::to_string(x.rows()) + "], got " +
+                                                                   std::to_string(config.clusters));
   Require(config.max_iterations >= 1, "KMeansConfig::max_iterations must be >= 1");
   Require(config.restarts >= 1, "KMeansConfig::restarts must be >= 1");
   const int k = config.clusters;

@@ -23,7 +23,8 @@ MahalanobisModel FitMahalanobis(const Eigen::MatrixXd& x, const MahalanobisConfi
     // b^2 = 1/n^2 sum_i ||x_i x_i^T - S||^2 (Frobenius norms; constant factors cancel).
     const double d2 = (s - target).squaredNorm();
     // sum_i ||x_i x_i^T - S||^2 = sum_i ||x_i||^4 - n ||S||^2, since sum_i x_i x_i^T = n S: O(n d), not O(n d^2).
-    const double b2_sum = centred.rowwise().squaredNorm().array().square().sum() - static_cast<double>(n) * s.squaredNorm();
+    const double b2_sum =
+        centred.rowwise().squaredNorm().array().square().sum() - static_cast<double>(n) * s.squaredNorm();
     double b2 = std::max(0.0, b2_sum);
     b2 /= static_cast<double>(n) * static_cast<double>(n);
     lambda = d2 > 0 ? std::min(1.0, b2 / d2) : 1.0;

@@ -15,9 +15,7 @@ class Random {
   double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   /// Uniform integer in [lo, hi].
-  long Integer(long lo, long hi) {
-    return lo + static_cast<long>(Uniform() * static_cast<double>(hi - lo + 1));
-  }
+  long Integer(long lo, long hi) { return lo + static_cast<long>(Uniform() * static_cast<double>(hi - lo + 1)); }
   /// Standard normal (Box-Muller).
   double Normal() {
     const double u = 1.0 - Uniform();  // (0, 1]

@@ -16,8 +16,8 @@ Standardiser FitStandardiser(const Eigen::MatrixXd& x, double min_scale) {
 }
 
 Eigen::MatrixXd Standardise(const Standardiser& s, const Eigen::MatrixXd& x) {
-  Require(x.cols() == s.mean.size(), "standardiser: fitted on " + std::to_string(s.mean.size()) +
-                                         " features, given " + std::to_string(x.cols()));
+  Require(x.cols() == s.mean.size(),
+          "standardiser: fitted on " + std::to_string(s.mean.size()) + " features, given " + std::to_string(x.cols()));
   return (x.rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
 }
 

@@ -99,8 +99,7 @@ Eigen::MatrixXd WindowFeatures(const Eigen::MatrixXd& samples, const WindowFeatu
   const int count = FeatureCount(config, channels);
   const long n = samples.rows();
   const long w = config.window;
-  Require(n >= w, "window features: " + std::to_string(n) + " samples, fewer than one window of " +
-                      std::to_string(w));
+  Require(n >= w, "window features: " + std::to_string(n) + " samples, fewer than one window of " + std::to_string(w));
   const long rows = n - w + 1;
   Eigen::MatrixXd out(rows, count);
   const double floor = config.variance_floor;
@@ -159,8 +158,8 @@ Eigen::MatrixXd WindowFeatures(const Eigen::MatrixXd& samples, const WindowFeatu
       if (config.log_diff_energy)
         out(i, energy_col + s) = std::log(std::max(energy, 0.0) / static_cast<double>(w - 1) + floor);
       if (config.log_max_diff)
-        out(i, max_col + s) = std::log(max_norm.Advance([&](long t) { return norm[t]; }, i + 1, w - 1) +
-                                       std::sqrt(floor));
+        out(i, max_col + s) =
+            std::log(max_norm.Advance([&](long t) { return norm[t]; }, i + 1, w - 1) + std::sqrt(floor));
       if (config.repeats) out(i, repeat_col + s) = std::log1p(static_cast<double>(repeats));
     }
   }

@@ -69,8 +69,7 @@ TEST_P(DetectorTest, FlagsAnObviousFaultAndIsDeterministic) {
   for (long end = 500; end <= 568; ++end) EXPECT_GT(scores[end - 49], a.threshold) << "window ending at " << end;
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, DetectorTest,
-                         ::testing::Values(Method::kGmm, Method::kMahalanobis, Method::kKMeans),
+INSTANTIATE_TEST_SUITE_P(Methods, DetectorTest, ::testing::Values(Method::kGmm, Method::kMahalanobis, Method::kKMeans),
                          [](const auto& info) { return MethodName(info.param); });
 
 TEST(Detector, BadModelFilesNameTheSource) {

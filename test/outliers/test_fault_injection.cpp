@@ -45,9 +45,9 @@ TEST_P(FaultTest, ChangesOnlyTheFaultIntervalsAndIsDeterministic) {
     EXPECT_GT((a.middleRows(f.begin, f.end - f.begin) - clean.middleRows(f.begin, f.end - f.begin)).norm(), 0);
   }
   EXPECT_LE(previous_end, 8000 - 200);
-  for (long t = 0; t < 8000; ++t) {
-    if (!inside[t]) ASSERT_EQ(a.row(t), clean.row(t)) << "sample " << t << " outside every fault changed";
-  }
+  long changed_outside = 0;
+  for (long t = 0; t < 8000; ++t) changed_outside += !inside[t] && a.row(t) != clean.row(t);
+  EXPECT_EQ(changed_outside, 0) << "samples outside every fault changed";
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, FaultTest, ::testing::Range(0, kFaultKindCount),

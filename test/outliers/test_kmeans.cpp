@@ -16,7 +16,8 @@ Eigen::MatrixXd Clusters(long per_cluster, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 0.5);
   Eigen::MatrixXd x(per_cluster * 4, 3);
-  for (long i = 0; i < x.rows(); ++i) x.row(i) = (kCentres[i % 4] + Eigen::Vector3d(g(rng), g(rng), g(rng))).transpose();
+  for (long i = 0; i < x.rows(); ++i)
+    x.row(i) = (kCentres[i % 4] + Eigen::Vector3d(g(rng), g(rng), g(rng))).transpose();
   return x;
 }
 

@@ -72,7 +72,8 @@ TEST(Mahalanobis, LedoitWolfShrinksLittleWithManyRowsAndMuchWithFew) {
   EXPECT_GT(few.shrinkage, 0.1);  // 8 rows in 10 dimensions: S is singular, shrinkage makes it invertible
   EXPECT_TRUE(MahalanobisScore(few, Eigen::MatrixXd::Zero(1, d)).allFinite());
   // A covariance that is already a multiple of the identity is the shrinkage target: lambda near 1.
-  const MahalanobisModel iso = FitMahalanobis(Gaussian(200, Eigen::VectorXd::Zero(d), Eigen::MatrixXd::Identity(d, d), 5));
+  const MahalanobisModel iso =
+      FitMahalanobis(Gaussian(200, Eigen::VectorXd::Zero(d), Eigen::MatrixXd::Identity(d, d), 5));
   EXPECT_GT(iso.shrinkage, 0.5);
 }
 

@@ -37,7 +37,8 @@ Eigen::RowVectorXd BruteForce(const Eigen::MatrixXd& s, long begin, int w, doubl
   }
   for (int sensor = 0; sensor < 2; ++sensor) {
     double energy = 0;
-    for (long t = begin + 1; t < begin + w; ++t) energy += (s.block(t, 3 * sensor, 1, 3) - s.block(t - 1, 3 * sensor, 1, 3)).squaredNorm();
+    for (long t = begin + 1; t < begin + w; ++t)
+      energy += (s.block(t, 3 * sensor, 1, 3) - s.block(t - 1, 3 * sensor, 1, 3)).squaredNorm();
     f.push_back(std::log(energy / (w - 1) + floor));
   }
   for (int sensor = 0; sensor < 2; ++sensor) {

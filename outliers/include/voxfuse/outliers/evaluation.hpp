@@ -27,7 +27,7 @@ Counts CountFlags(const Eigen::VectorXd& scores, double threshold, const std::ve
 struct EvaluationConfig {
   /// Training part: samples [0, train_fraction * N); test part: the rest (disjoint, later in time).
   double train_fraction = 0.5;
-  int faults_per_stream = 8;     ///< faults of one kind injected into the test part per (kind, seed)
+  int faults_per_stream = 8;  ///< faults of one kind injected into the test part per (kind, seed)
   std::vector<std::uint64_t> seeds = {1, 2, 3, 4, 5};
   FaultConfig faults;
 };

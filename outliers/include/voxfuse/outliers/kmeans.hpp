@@ -8,11 +8,11 @@
 namespace voxfuse::outliers {
 
 struct KMeansConfig {
-  int clusters = 8;            ///< k >= 1, at most the number of training rows
-  int max_iterations = 100;    ///< Lloyd iterations (stops earlier when no assignment changes)
-  int restarts = 3;            ///< independent k-means++ seedings; the lowest within-cluster sum of squares wins
-  std::uint64_t seed = 1;      ///< same seed, same data -> same centres
-  int num_threads = 0;         ///< assignment step; 0 = OpenMP default (voxfuse::ThreadCount)
+  int clusters = 8;          ///< k >= 1, at most the number of training rows
+  int max_iterations = 100;  ///< Lloyd iterations (stops earlier when no assignment changes)
+  int restarts = 3;          ///< independent k-means++ seedings; the lowest within-cluster sum of squares wins
+  std::uint64_t seed = 1;    ///< same seed, same data -> same centres
+  int num_threads = 0;       ///< assignment step; 0 = OpenMP default (voxfuse::ThreadCount)
 };
 
 struct KMeansModel {
