@@ -45,7 +45,7 @@ int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
       "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] "
-      "[--min-range M]\n"
+      "[--target-voxel M] [--min-range M]\n"
       "                 [--voxel M --trunc M] [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
@@ -66,9 +66,20 @@ int Run(const std::vector<std::string>& raw) {
        {"normal-radius", "plane: PCA neighbours within this [m] (0 = 4 x the first correspondence distance)", true,
         false, "0"},
        {"source-voxel", "ICP: voxel-downsample the source first [m] (0 = off)", true, false, "0"},
+       {"target-voxel",
+        "ICP: voxel-downsample the target first [m], its planes then from the downsampled cloud (0 = off; "
+        "default: the --source-voxel)",
+        true, false, ""},
        {"min-range", "ICP: ignore points closer than this to each cloud's sensor [m] (lidar ego returns; 0 = off)",
         true, false, "0"},
        {"iterations", "Gauss-Newton steps per stage / level", true, false, "50"},
+       {"translation-eps", "ICP: a stage converges once a step moves less than this x (stage / final distance) [m]",
+        true, false, "1e-5"},
+       {"rotation-eps", "ICP: ... and rotates less than this x (stage / final distance) [rad]", true, false, "1e-5"},
+       {"lidar",
+        "ICP defaults for vehicle lidar scans (each overridden by its own flag): --source-voxel 0.1 (both clouds), "
+        "--min-range 1.5, --max-dist 1, --final-dist 0.1, --translation-eps 1e-3, --rotation-eps 1e-3",
+        false, false, ""},
        {"voxel", "sdf with a cloud target: voxel size of the volume fused from it [m]", true, false, "0.02"},
        {"trunc", "sdf with a cloud target: truncation distance [m]", true, false, "0.08"},
        {"threads", "threads (0 = all cores)", true, false, "0"},
@@ -96,13 +107,16 @@ int Run(const std::vector<std::string>& raw) {
   if (iterations < 1) throw UsageError("--iterations must be >= 1");
   const Pose T_init = args.Has("init") ? io::ReadPoseMatrix(args.Get("init")) : Pose::Identity();
   const PointCloud source = io::ReadPointCloud(args.Get("source"));
+  // Point-to-SDF reads (and fuses) its target inside the timed region: the volume is part of its cost.
+  const PointCloud target = method == "sdf" ? PointCloud{} : io::ReadPointCloud(args.Get("target"));
 
+  // `seconds`: everything after reading the two files; `seconds_by_stage`: its parts (ICP).
   const auto start = std::chrono::steady_clock::now();
+  std::vector<std::pair<std::string, double>> stages;
   RegistrationResult result;
   JsonObject derived;  // ICP: the scale measures and the settings derived from them
   bool has_derived = false;
   if (method == "global") {
-    const PointCloud target = io::ReadPointCloud(args.Get("target"));
     recognition::GlobalRegistrationConfig c =
         recognition::GlobalRegistrationConfigForResolution(args.GetPositive("resolution"));
     const long seed = args.GetInt("seed");
@@ -120,38 +134,61 @@ int Run(const std::vector<std::string>& raw) {
     c.kernel.scale_m = 0.5 * volume.voxel_size_m();
     result = RegisterToSdf(volume, source.points, T_init, c);
   } else {
-    const PointCloud target = io::ReadPointCloud(args.Get("target"));
+    // --lidar: the lidar values of the flags not given (registration/README.md, bench/registration/RESULTS.md).
+    const bool lidar = args.Has("lidar");
+    const auto Preset = [&](const char* name, double lidar_value) {
+      return lidar && !args.Has(name) ? lidar_value : args.GetDouble(name);
+    };
     IcpPointToPlaneConfig c;
-    c.max_correspondence_distance_m = args.GetDouble("max-dist");
+    c.max_correspondence_distance_m = Preset("max-dist", 1.0);
     if (!(c.max_correspondence_distance_m >= 0) || !std::isfinite(c.max_correspondence_distance_m))
       throw UsageError("--max-dist must be >= 0");
-    c.final_correspondence_distance_m = args.GetDouble("final-dist");
+    c.final_correspondence_distance_m = Preset("final-dist", 0.1);
     if (!(c.final_correspondence_distance_m >= 0) || !std::isfinite(c.final_correspondence_distance_m) ||
         (c.max_correspondence_distance_m > 0 && c.final_correspondence_distance_m > c.max_correspondence_distance_m))
       throw UsageError("--final-dist must be in [0, --max-dist]");
     c.normal_radius_m = args.GetDouble("normal-radius");
     if (!(c.normal_radius_m >= 0) || !std::isfinite(c.normal_radius_m))
       throw UsageError("--normal-radius must be >= 0");
-    c.source_voxel_m = args.GetDouble("source-voxel");
+    c.source_voxel_m = Preset("source-voxel", 0.1);
     if (!(c.source_voxel_m >= 0) || !std::isfinite(c.source_voxel_m)) throw UsageError("--source-voxel must be >= 0");
-    c.min_range_m = args.GetDouble("min-range");
+    c.target_voxel_m = args.Has("target-voxel") ? args.GetDouble("target-voxel") : c.source_voxel_m;
+    if (!(c.target_voxel_m >= 0) || !std::isfinite(c.target_voxel_m)) throw UsageError("--target-voxel must be >= 0");
+    c.min_range_m = Preset("min-range", 1.5);
     if (!(c.min_range_m >= 0) || !std::isfinite(c.min_range_m)) throw UsageError("--min-range must be >= 0");
     c.max_iterations = static_cast<int>(iterations);
     c.num_threads = static_cast<int>(threads);
-    // Derive here (on the clouds ICP will see) so that the values used can be printed; ICP keeps set fields.
-    const PointCloud src = c.min_range_m > 0 ? CropNearSensor(source, c.min_range_m) : source;
-    const PointCloud tgt = c.min_range_m > 0 ? CropNearSensor(target, c.min_range_m) : target;
-    const IcpDerivedDefaults d = method == "plane"
-                                     ? DeriveIcpDefaults(src, tgt, c)
-                                     : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
-    if (!d.filled.empty()) {  // the clouds were measured: print the measures and what was derived from them
-      derived.Add("sampling_radius_m", d.sampling_radius_m).Add("extent_m", d.extent_m);
-      for (const auto& [name, value] : d.filled) derived.Add(name, value);
-      has_derived = true;
+    c.translation_eps_m = Preset("translation-eps", 1e-3);
+    c.rotation_eps_rad = Preset("rotation-eps", 1e-3);
+    if (!(c.translation_eps_m > 0) || !(c.rotation_eps_rad > 0) || !std::isfinite(c.translation_eps_m) ||
+        !std::isfinite(c.rotation_eps_rad))
+      throw UsageError("--translation-eps and --rotation-eps must be positive");
+    if (c.max_correspondence_distance_m > 0 && c.final_correspondence_distance_m > 0) {
+      // Nothing to derive: ICP crops (together with its downsampling) and times every part itself.
+      result = method == "plane" ? IcpPointToPlane(source, target, T_init, c)
+                                 : IcpPointToPoint(source, target, T_init, static_cast<const IcpPointToPointConfig&>(c));
+      stages = result.seconds_by_stage;
+    } else {
+      // Derive here (on the clouds ICP will see) so that the values used can be printed; ICP keeps set fields.
+      const PointCloud src = c.min_range_m > 0 ? CropNearSensor(source, c.min_range_m) : source;
+      const PointCloud tgt = c.min_range_m > 0 ? CropNearSensor(target, c.min_range_m) : target;
+      const auto cropped = std::chrono::steady_clock::now();
+      if (c.min_range_m > 0) stages.emplace_back("crop", std::chrono::duration<double>(cropped - start).count());
+      const IcpDerivedDefaults d = method == "plane"
+                                       ? DeriveIcpDefaults(src, tgt, c)
+                                       : DeriveIcpDefaults(src, tgt, static_cast<IcpPointToPointConfig&>(c));
+      if (!d.filled.empty()) {  // the clouds were measured: print the measures and what was derived from them
+        derived.Add("sampling_radius_m", d.sampling_radius_m).Add("extent_m", d.extent_m);
+        for (const auto& [name, value] : d.filled) derived.Add(name, value);
+        has_derived = true;
+      }
+      stages.emplace_back("derive",
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - cropped).count());
+      c.min_range_m = 0.0;  // already applied
+      result = method == "plane" ? IcpPointToPlane(src, tgt, T_init, c)
+                                 : IcpPointToPoint(src, tgt, T_init, static_cast<const IcpPointToPointConfig&>(c));
+      stages.insert(stages.end(), result.seconds_by_stage.begin(), result.seconds_by_stage.end());
     }
-    c.min_range_m = 0.0;  // already applied
-    result = method == "plane" ? IcpPointToPlane(src, tgt, T_init, c)
-                               : IcpPointToPoint(src, tgt, T_init, static_cast<const IcpPointToPointConfig&>(c));
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -166,6 +203,11 @@ int Run(const std::vector<std::string>& raw) {
         .Add("rmse", result.rmse)
         .Add("source_points", source.size())
         .Add("seconds", seconds);
+    if (!stages.empty()) {
+      JsonObject by_stage;
+      for (const auto& [name, s] : stages) by_stage.Add(name, s);
+      json.Add("seconds_by_stage", by_stage);
+    }
     if (has_derived) json.Add("derived", derived);
     std::cout << json.str() << "\n";
   } else {

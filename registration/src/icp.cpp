@@ -9,7 +9,9 @@
 #include "local_geometry.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <string>
 
 namespace voxfuse {
 
@@ -36,6 +38,7 @@ void Validate(const IcpConfig& c, bool set) {
 void Validate(const IcpPointToPointConfig& c) {
   Validate(static_cast<const IcpConfig&>(c), false);
   Require(c.source_voxel_m >= 0.0 && std::isfinite(c.source_voxel_m), "IcpConfig.source_voxel_m must be >= 0");
+  Require(c.target_voxel_m >= 0.0 && std::isfinite(c.target_voxel_m), "IcpConfig.target_voxel_m must be >= 0");
   Require(c.min_range_m >= 0.0 && std::isfinite(c.min_range_m), "IcpConfig.min_range_m must be >= 0 and finite");
 }
 
@@ -124,6 +127,28 @@ IcpDerivedDefaults DeriveIcpDefaults(const PointCloud& source, const PointCloud&
 
 namespace {
 
+/// Accumulates wall time per named part of a call (RegistrationResult::seconds_by_stage).
+class StageClock {
+ public:
+  /// Adds the time since the previous Lap (or construction) to `name`.
+  void Lap(const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    for (auto& [n, v] : parts_)
+      if (n == name) {
+        v += s;
+        return;
+      }
+    parts_.emplace_back(name, s);
+  }
+  std::vector<std::pair<std::string, double>> Take() { return std::move(parts_); }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  std::vector<std::pair<std::string, double>> parts_;
+};
+
 /// Target local planes (normal + GICP covariance) computed on first use: each is a deterministic function of the
 /// target point's neighbourhood, so computing only the matched ones gives the same result as computing all.
 class LazyPlanes {
@@ -177,41 +202,80 @@ class LazyPlanes {
   std::vector<int> todo_;
 };
 
-/// Source points after the optional voxel downsampling, with their local planes when the objective needs them.
-struct SourcePoints {
-  std::vector<Eigen::Vector3d> points;
-  std::vector<detail::LocalPlane> planes;  ///< empty unless needed
+/// Both clouds as ICP sees them: ego returns cropped (min_range_m), unset distances derived (on the cropped,
+/// full-density clouds), both voxel-downsampled when asked (crop and downsampling in one pass when nothing is
+/// derived). `empty` = nothing to register.
+struct PreparedClouds {
+  PointCloud source_own, target_own;
+  const PointCloud* source = nullptr;
+  const PointCloud* target = nullptr;
+  bool empty = true;
 };
 
-SourcePoints PrepareSource(const PointCloud& source, const IcpPointToPointConfig& config,
-                           const IcpPointToPlaneConfig* planes) {
-  SourcePoints out;
-  const PointCloud down = config.source_voxel_m > 0.0 ? VoxelDownsample(source, config.source_voxel_m) : PointCloud{};
-  const PointCloud& cloud = config.source_voxel_m > 0.0 ? down : source;
-  out.points = cloud.points;
-  if (planes == nullptr) return out;
-  if (cloud.HasNormals()) {
-    out.planes.reserve(cloud.size());
-    for (const Eigen::Vector3d& n : cloud.normals)
-      out.planes.push_back(detail::PlaneFromNormal(n, planes->plane_epsilon));
-    return out;
+template <typename Config>
+void PrepareClouds(const PointCloud& source, const PointCloud& target, Config& config, StageClock& clock,
+                   PreparedClouds& out) {
+  out.source = &source;
+  out.target = &target;
+  double min_range = config.min_range_m;
+  const bool derive = !(config.max_correspondence_distance_m > 0.0 && config.final_correspondence_distance_m > 0.0);
+  if (min_range > 0.0 && (derive || config.source_voxel_m <= 0.0 || config.target_voxel_m <= 0.0)) {
+    out.source_own = CropNearSensor(source, min_range);
+    out.target_own = CropNearSensor(target, min_range);
+    out.source = &out.source_own;
+    out.target = &out.target_own;
+    min_range = 0.0;
+    clock.Lap("crop");
   }
-  const KdTree tree(out.points);
+  DeriveIcpDefaults(*out.source, *out.target, config);  // with both distances set only the PCA radius (no scan)
+  if (derive) clock.Lap("derive");
+  if (config.max_correspondence_distance_m <= 0.0) return;
+  if (config.source_voxel_m > 0.0) {
+    PointCloud down = VoxelDownsample(*out.source, config.source_voxel_m, min_range);
+    out.source_own = std::move(down);
+    out.source = &out.source_own;
+  }
+  if (config.target_voxel_m > 0.0) {
+    PointCloud down = VoxelDownsample(*out.target, config.target_voxel_m, min_range);
+    out.target_own = std::move(down);
+    out.target = &out.target_own;
+  }
+  if (config.source_voxel_m > 0.0 || config.target_voxel_m > 0.0) clock.Lap("downsample");
+  out.empty = out.source->empty() || out.target->empty();
+}
+
+/// Source local planes (for the objectives that need them): given normals, else PCA in the source itself.
+std::vector<detail::LocalPlane> SourcePlanes(const PointCloud& cloud, const IcpPointToPlaneConfig& config,
+                                             StageClock& clock) {
+  std::vector<detail::LocalPlane> planes;
+  if (cloud.HasNormals()) {
+    planes.reserve(cloud.size());
+    for (const Eigen::Vector3d& n : cloud.normals) planes.push_back(detail::PlaneFromNormal(n, config.plane_epsilon));
+    clock.Lap("planes");
+    return planes;
+  }
+  const KdTree tree(cloud.points);
+  clock.Lap("kdtree");
   const Eigen::Vector3d viewpoint =
       cloud.T_cloud_sensor ? Eigen::Vector3d(cloud.T_cloud_sensor->translation()) : Eigen::Vector3d::Zero();
-  out.planes = detail::ComputeLocalPlanes(tree, out.points, planes->normal_k_neighbors, planes->normal_radius_m,
-                                          planes->plane_epsilon, viewpoint, config.num_threads);
-  return out;
+  planes = detail::ComputeLocalPlanes(tree, cloud.points, config.normal_k_neighbors, config.normal_radius_m,
+                                      config.plane_epsilon, viewpoint, config.num_threads);
+  clock.Lap("planes");
+  return planes;
 }
 
 /// Shared ICP driver: nearest neighbours in parallel, then `prepare(matches)`, then the linear system where
 /// `add_pair(T, source_index, target_index, kernel, system)` adds the rows of one correspondence.
 template <typename Prepare, typename AddPair>
 RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCloud& target, const KdTree& tree,
-                          const Pose& T_init, const IcpConfig& config, Prepare&& prepare, AddPair&& add_pair) {
+                          const Pose& T_init, const IcpConfig& config, StageClock& clock, Prepare&& prepare,
+                          AddPair&& add_pair) {
   RegistrationResult result;
   result.T_target_source = T_init;
-  if (src.empty() || target.empty()) return result;
+  if (src.empty() || target.empty()) {
+    result.seconds_by_stage = clock.Take();
+    return result;
+  }
   const double final_distance = config.final_correspondence_distance_m;
   std::vector<int> matches(src.size());
   const int threads = ThreadCount(config.num_threads);
@@ -236,7 +300,9 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
         int& match = matches[static_cast<size_t>(i)];
         match = tree.Nearest(q, distance, match, nullptr);  // warm-started by the previous match (same answer)
       }
+      clock.Lap("correspondences");
       prepare(matches);
+      clock.Lap("planes");
       last = BuildLinearSystem(
           count, config.num_threads, [] { return 0; },
           [&](int, size_t i, LinearSystem& system) {
@@ -244,9 +310,13 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
             if (add_pair(T, i * stride, matches[i], kernel, system)) ++system.points;
           });
       ++result.iterations;
-      if (last.points < 6) break;
+      if (last.points < 6) {
+        clock.Lap("solve");
+        break;
+      }
       const Vector6d delta = SolveGaussNewton(last);
       T = ExpSe3(delta) * T;
+      clock.Lap("solve");
       if (SmallUpdate(delta, relax * config.translation_eps_m, relax * config.rotation_eps_rad)) {
         converged = true;
         break;
@@ -264,32 +334,33 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
     result.rmse = std::sqrt(last.sum_sq_residual / static_cast<double>(last.points));
   }
   result.hessian = last.FullHessian();
+  result.seconds_by_stage = clock.Take();
   return result;
 }
 
 }  // namespace
 
-RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
-                                   const IcpPointToPointConfig& config_in) {
+RegistrationResult IcpPointToPoint(const PointCloud& source_in, const PointCloud& target_in,
+                                   const Pose& T_target_source_init, const IcpPointToPointConfig& config_in) {
   Validate(config_in);
+  StageClock clock;
   IcpPointToPointConfig config = config_in;
-  if (config.min_range_m > 0.0) {
-    config.min_range_m = 0.0;
-    return IcpPointToPoint(CropNearSensor(source, config_in.min_range_m), CropNearSensor(target, config_in.min_range_m),
-                           T_target_source_init, config);
-  }
-  DeriveIcpDefaults(source, target, config);
-  if (source.empty() || target.empty() || config.max_correspondence_distance_m <= 0.0) {
+  PreparedClouds clouds;
+  PrepareClouds(source_in, target_in, config, clock, clouds);
+  if (clouds.empty) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;
+    r.seconds_by_stage = clock.Take();
     return r;
   }
+  const PointCloud& target = *clouds.target;
   const KdTree tree(target.points);
-  const SourcePoints src = PrepareSource(source, config, nullptr);
+  clock.Lap("kdtree");
+  const std::vector<Eigen::Vector3d>& src = clouds.source->points;
   return RunIcp(
-      src.points, target, tree, T_target_source_init, config, [](const std::vector<int>&) {},
+      src, target, tree, T_target_source_init, config, clock, [](const std::vector<int>&) {},
       [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
-        const Eigen::Vector3d q = T * src.points[i];
+        const Eigen::Vector3d q = T * src[i];
         const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
         const double w = kernel.Weight(e.norm());
         // Three rows (one per axis), r_a = e_a with Jacobian e_a^T [I, -[q]x]; statistics below use
@@ -304,39 +375,41 @@ RegistrationResult IcpPointToPoint(const PointCloud& source, const PointCloud& t
       });
 }
 
-RegistrationResult IcpPointToPlane(const PointCloud& source, const PointCloud& target, const Pose& T_target_source_init,
-                                   const IcpPointToPlaneConfig& config_in) {
+RegistrationResult IcpPointToPlane(const PointCloud& source_in, const PointCloud& target_in,
+                                   const Pose& T_target_source_init, const IcpPointToPlaneConfig& config_in) {
   Validate(config_in);
+  StageClock clock;
   IcpPointToPlaneConfig config = config_in;
-  if (config.min_range_m > 0.0) {
-    config.min_range_m = 0.0;
-    return IcpPointToPlane(CropNearSensor(source, config_in.min_range_m), CropNearSensor(target, config_in.min_range_m),
-                           T_target_source_init, config);
-  }
-  DeriveIcpDefaults(source, target, config);
-  if (source.empty() || target.empty() || config.max_correspondence_distance_m <= 0.0) {
+  PreparedClouds clouds;
+  PrepareClouds(source_in, target_in, config, clock, clouds);
+  if (clouds.empty) {
     RegistrationResult r;
     r.T_target_source = T_target_source_init;
+    r.seconds_by_stage = clock.Take();
     return r;
   }
+  const PointCloud& target = *clouds.target;
   const KdTree tree(target.points);
+  clock.Lap("kdtree");
   LazyPlanes planes(target, tree, config);
   const PlaneObjective objective = config.plane_objective;
   const bool source_planes = objective != PlaneObjective::kPointToPlane;
-  const SourcePoints src = PrepareSource(source, config, source_planes ? &config : nullptr);
+  const std::vector<Eigen::Vector3d>& src = clouds.source->points;
+  const std::vector<detail::LocalPlane> src_planes =
+      source_planes ? SourcePlanes(*clouds.source, config, clock) : std::vector<detail::LocalPlane>{};
   const auto prepare = [&](const std::vector<int>& matches) { planes.Prepare(matches); };
-  return RunIcp(src.points, target, tree, T_target_source_init, config, prepare,
+  return RunIcp(src, target, tree, T_target_source_init, config, clock, prepare,
                 [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
                   const detail::LocalPlane& pt = planes[j];
                   if (!pt.valid) return false;  // no plane could be estimated there
-                  const Eigen::Vector3d q = T * src.points[i];
+                  const Eigen::Vector3d q = T * src[i];
                   const Eigen::Vector3d e = q - target.points[static_cast<size_t>(j)];
                   if (objective == PlaneObjective::kPointToPlane) {
                     const double r = pt.normal.dot(e);
                     system.AddRow(PointJacobianRow(pt.normal, q), r, kernel.Weight(r));
                     return true;
                   }
-                  const detail::LocalPlane& ps = src.planes[i];
+                  const detail::LocalPlane& ps = src_planes[i];
                   if (!ps.valid) return false;
                   const Eigen::Matrix3d R = T.linear();
                   if (objective == PlaneObjective::kSymmetric) {
@@ -361,8 +434,9 @@ RegistrationResult IcpPointToPlane(const std::vector<Eigen::Vector3d>& source, c
                                    const IcpConfig& config) {
   Validate(config, true);
   Require(target.HasNormals(), "IcpPointToPlane: the target cloud has no normals");
+  StageClock clock;
   return RunIcp(
-      source, target, target_tree, T_target_source_init, config, [](const std::vector<int>&) {},
+      source, target, target_tree, T_target_source_init, config, clock, [](const std::vector<int>&) {},
       [&](const Pose& T, size_t i, int j, const RobustKernel& kernel, LinearSystem& system) {
         const Eigen::Vector3d& n_raw = target.normals[static_cast<size_t>(j)];
         if (!(n_raw.squaredNorm() >= 0.5)) return false;  // no plane there

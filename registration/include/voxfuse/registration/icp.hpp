@@ -44,6 +44,9 @@ struct IcpConfig {
 /// IcpPointToPoint's config: the stages plus the preparation of both clouds.
 struct IcpPointToPointConfig : IcpConfig {
   double source_voxel_m = 0.0;  ///< voxel-downsample the source first [m], >= 0 (0 = use every point)
+  /// Voxel-downsample the target first [m], >= 0 (0 = use every point); target planes then come from the
+  /// downsampled cloud. For lidar scans 0.1 m on both clouds is what small_gicp / fast_gicp use.
+  double target_voxel_m = 0.0;
   /// Ignore points of either cloud closer than this to its sensor (CropNearSensor; 0 = keep all) [m], >= 0. For
   /// vehicle-mounted lidars, whose own returns move with the sensor (KISS-ICP's min_range does the same).
   double min_range_m = 0.0;

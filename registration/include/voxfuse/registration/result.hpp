@@ -6,6 +6,9 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace voxfuse {
 
@@ -20,6 +23,9 @@ struct RegistrationResult {
   /// Final Gauss-Newton J^T W J over the perturbation (translation, rotation) applied on the left in the
   /// target frame; its inverse (times the residual variance) approximates the pose covariance.
   Eigen::Matrix<double, 6, 6> hessian = Eigen::Matrix<double, 6, 6>::Zero();
+  /// Wall time of each part of the call [s] by name, in the order run (ICP: "crop", "downsample", "kdtree",
+  /// "planes", "correspondences", "solve"; parts not run are left out). Empty for functions that do not time.
+  std::vector<std::pair<std::string, double>> seconds_by_stage;
 };
 
 }  // namespace voxfuse
