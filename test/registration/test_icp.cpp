@@ -1,5 +1,6 @@
 // Cloud ICP: simulated lidar scans with exact relative poses, then the real bunny and lidar pairs.
 #include <voxfuse/core/error.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/gauss_newton.hpp>
 #include <voxfuse/registration/icp.hpp>
 #include <voxfuse/sim/sensors.hpp>
@@ -7,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
+#include <vector>
 
 namespace voxfuse {
 namespace {
@@ -100,6 +103,45 @@ TEST_F(SimulatedScanPair, IsDeterministicForAnyThreadCount) {
   const auto b = IcpPointToPlane(source_, target_, Pose::Identity(), c2);
   EXPECT_TRUE(a.T_target_source.matrix() == b.T_target_source.matrix());
   EXPECT_EQ(a.iterations, b.iterations);
+}
+
+TEST_F(SimulatedScanPair, BothCloudsDownsampledAndCroppedStillRecoverThePoseAndReportTheirStages) {
+  IcpPointToPlaneConfig c;
+  c.max_correspondence_distance_m = 0.5;
+  c.final_correspondence_distance_m = 0.05;
+  c.source_voxel_m = c.target_voxel_m = 0.03;  // a few cm: planes stay well sampled in a room
+  c.min_range_m = 0.3;
+  const RegistrationResult r = IcpPointToPlane(source_, target_, Pose::Identity(), c);
+  EXPECT_TRUE(r.converged);
+  // Centroids of 3 cm voxels average the 2 mm noise further: the same bar as the full clouds.
+  EXPECT_LT((r.T_target_source.translation() - T_target_source_.translation()).norm(), 0.005);
+  EXPECT_LT(RotationErrorDeg(r.T_target_source, T_target_source_), 0.1);
+  std::vector<std::string> names;
+  for (const auto& [name, seconds] : r.seconds_by_stage) {
+    names.push_back(name);
+    EXPECT_GE(seconds, 0.0) << name;
+  }
+  // Nothing derived (both distances set), crop fused into the downsampling, planes computed lazily.
+  EXPECT_EQ(names, (std::vector<std::string>{"downsample", "kdtree", "correspondences", "planes", "solve"}));
+}
+
+TEST(VoxelDownsample, CropInTheSamePassEqualsCropThenDownsample) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  PointCloud cloud;
+  cloud.T_cloud_sensor = Pose::Identity();
+  cloud.T_cloud_sensor->translation() = Eigen::Vector3d(0.5, 0.0, 0.0);
+  for (int i = 0; i < 5000; ++i) cloud.points.emplace_back(u(rng), u(rng), u(rng));
+  cloud.points.emplace_back(std::nan(""), 0.0, 0.0);  // dropped by both
+  const PointCloud fused = VoxelDownsample(cloud, 0.25, 1.0);
+  const PointCloud reference = VoxelDownsample(CropNearSensor(cloud, 1.0), 0.25);
+  ASSERT_EQ(fused.size(), reference.size());
+  for (size_t i = 0; i < fused.size(); ++i) EXPECT_EQ(fused.points[i], reference.points[i]) << i;  // same sums
+  // A tiny voxel over a wide cloud needs more than 21 bits per axis: the wide-key path, same rule.
+  const PointCloud fine = VoxelDownsample(cloud, 1e-6);
+  EXPECT_EQ(fine.size(), cloud.size() - 1);
+  for (size_t i = 1; i < fine.size(); ++i) EXPECT_LE(fine.points[i - 1].x(), fine.points[i].x());  // x-major order
+  EXPECT_THROW(VoxelDownsample(cloud, 0.1, -1.0), Error);
 }
 
 TEST(Icp, EmptyInputReturnsTheInitialPose) {

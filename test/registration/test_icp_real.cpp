@@ -122,6 +122,27 @@ TEST(IcpRealData, LidarPairBenchmarkSettingsMatchReference) {
   }
 }
 
+TEST(IcpRealData, LidarPairCliLidarSettingsMatchReference) {
+  // `voxfuse register --lidar`: both clouds at 0.1 m, ego returns within 1.5 m dropped, 1 m -> 0.1 m, steps
+  // stop below 1 mm x (stage / final distance) and 1e-3 rad x the same (small_gicp's own stopping rule).
+  VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
+  const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
+  const PointCloud source = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251371071.pcd"));
+  const Pose T_reference = io::ReadPoseMatrix(test::DataPath("lidar_pair_fast_gicp/relative.txt"));
+  IcpPointToPlaneConfig c;
+  c.max_correspondence_distance_m = 1.0;
+  c.final_correspondence_distance_m = 0.1;
+  c.source_voxel_m = c.target_voxel_m = 0.1;
+  c.min_range_m = 1.5;
+  c.translation_eps_m = c.rotation_eps_rad = 1e-3;
+  const RegistrationResult r = IcpPointToPlane(source, target, Pose::Identity(), c);
+  const double et = (r.T_target_source.translation() - T_reference.translation()).norm();
+  const double er = RotationErrorDeg(r.T_target_source, T_reference);
+  RecordError("lidar_cli_preset", et, er);
+  EXPECT_LT(et, 0.02);  // the bar, as above
+  EXPECT_LT(er, 0.2);
+}
+
 TEST(IcpRealData, LidarPairWithDerivedDefaultsMatchesReference) {
   VOXFUSE_REQUIRE_DATA("lidar_pair_fast_gicp/relative.txt");
   const PointCloud target = io::ReadPointCloud(test::DataPath("lidar_pair_fast_gicp/251370668.pcd"));
