@@ -140,7 +140,8 @@ TEST(VoxelDownsample, CropInTheSamePassEqualsCropThenDownsample) {
   // A tiny voxel over a wide cloud needs more than 21 bits per axis: the wide-key path, same rule.
   const PointCloud fine = VoxelDownsample(cloud, 1e-6);
   EXPECT_EQ(fine.size(), cloud.size() - 1);
-  for (size_t i = 1; i < fine.size(); ++i) EXPECT_LE(fine.points[i - 1].x(), fine.points[i].x());  // x-major order
+  for (size_t i = 1; i < fine.size(); ++i)  // x-major order of the voxels
+    EXPECT_LE(std::floor(fine.points[i - 1].x() / 1e-6), std::floor(fine.points[i].x() / 1e-6));
   EXPECT_THROW(VoxelDownsample(cloud, 0.1, -1.0), Error);
 }
 
