@@ -1,6 +1,7 @@
 // Registration speed. (1) Point-to-SDF tracking of 640x480 depth frames (back-project + RegisterToSdf) against
-// a fused room map. (2) Point-to-plane ICP on the real lidar pair vs PCL 1.13 IterativeClosestPoint and
-// GeneralizedIterativeClosestPoint, same clouds, accuracy against relative.txt reported as counters.
+// a fused room map. (2) Point-to-plane ICP on the real lidar pair vs small_gicp (when built with its peer folder)
+// and PCL 1.13 IterativeClosestPoint / GeneralizedIterativeClosestPoint, same clouds, accuracy against
+// relative.txt reported as counters.
 #include "bench_data.hpp"
 
 #include <voxfuse/io/point_cloud_io.hpp>
@@ -17,6 +18,10 @@
 #include <pcl/registration/icp.h>
 
 #include <memory>
+
+#ifdef VOXFUSE_HAVE_SMALL_GICP
+#include <small_gicp/registration/registration_helper.hpp>
+#endif
 
 namespace voxfuse {
 namespace {
@@ -204,6 +209,71 @@ BENCHMARK(BM_VoxfuseGicpLike)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();
+
+/// `voxfuse register --lidar` (cli/cmd_register.cpp): both clouds voxel-downsampled at 0.1 m with the 1.5 m ego
+/// crop in the same pass, 1 m -> 0.1 m, steps stop below 1e-3 m / 1e-3 rad at the final stage (small_gicp's
+/// own thresholds are 1e-3 m / 0.1 deg).
+IcpPointToPlaneConfig LidarPresetConfig(int threads) {
+  IcpPointToPlaneConfig c;
+  c.max_correspondence_distance_m = 1.0;
+  c.final_correspondence_distance_m = 0.1;
+  c.source_voxel_m = c.target_voxel_m = 0.1;
+  c.min_range_m = kCropRadiusM;
+  c.translation_eps_m = c.rotation_eps_rad = 1e-3;
+  c.num_threads = threads;
+  return c;
+}
+
+void BM_VoxfuseLidarPreset(benchmark::State& state) {
+  LidarFixture& f = LidarFixture::Get();
+  if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
+  const LidarInputs& in = f.inputs[state.range(1)];
+  const IcpPointToPlaneConfig c = LidarPresetConfig(static_cast<int>(state.range(0)));
+  RegistrationResult r;
+  for (auto _ : state) r = IcpPointToPlane(in.source, in.target, Pose::Identity(), c);
+  state.counters["iterations"] = r.iterations;
+  f.Report(state, r.T_target_source);
+}
+BENCHMARK(BM_VoxfuseLidarPreset)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+
+#ifdef VOXFUSE_HAVE_SMALL_GICP
+/// small_gicp (koide3/small_gicp aea1313) end to end as its own helper runs it and as small_gicp_pair times it:
+/// both clouds voxel-downsampled at 0.1 m, 20-neighbour normals / covariances, kd-trees, align from identity with
+/// its defaults (max correspondence 1 m, at most 20 iterations, 1e-3 m / 0.1 deg). range(2): 0 point-to-plane,
+/// 1 GICP. It has no ego crop: on the raw input it sees the vehicle returns (the comparison).
+void BM_SmallGicp(benchmark::State& state) {
+  LidarFixture& f = LidarFixture::Get();
+  if (!f.ok) return state.SkipWithError("lidar_pair_fast_gicp missing");
+  const LidarInputs& in = f.inputs[state.range(1)];
+  const int threads = static_cast<int>(state.range(0));
+  small_gicp::RegistrationSetting setting;
+  setting.type = state.range(2) == 0 ? small_gicp::RegistrationSetting::PLANE_ICP : small_gicp::RegistrationSetting::GICP;
+  setting.num_threads = threads;
+  setting.max_correspondence_distance = 1.0;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  size_t iterations = 0;
+  for (auto _ : state) {
+    auto [target, target_tree] = small_gicp::preprocess_points(in.target.points, kInputVoxelM, 20, threads);
+    auto [source, source_tree] = small_gicp::preprocess_points(in.source.points, kInputVoxelM, 20, threads);
+    const auto r = small_gicp::align(*target, *source, *target_tree, Eigen::Isometry3d::Identity(), setting);
+    T = r.T_target_source;
+    iterations = r.iterations;
+  }
+  state.counters["iterations"] = static_cast<double>(iterations);
+  Pose pose = Pose::Identity();
+  pose.matrix() = T.matrix();
+  f.Report(state, pose);
+}
+BENCHMARK(BM_SmallGicp)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+#endif
 
 /// PCL peers: same 1.0 m correspondence distance, at most 64 outer iterations, PCL's own default convergence
 /// thresholds except ICP's transformation epsilon, 1e-8 (ICP: else PCL's relative-MSE criterion; GICP: transformation
