@@ -230,14 +230,22 @@ void PrepareClouds(const PointCloud& source, const PointCloud& target, Config& c
   DeriveIcpDefaults(*out.source, *out.target, config);  // with both distances set only the PCA radius (no scan)
   if (derive) clock.Lap("derive");
   if (config.max_correspondence_distance_m <= 0.0) return;
+  // The two clouds are independent: one thread each (same result for any thread count).
+  PointCloud source_down, target_down;
+  const int threads = ThreadCount(config.num_threads);
+#pragma omp parallel sections num_threads(std::min(threads, 2)) if (threads > 1)
+  {
+#pragma omp section
+    if (config.source_voxel_m > 0.0) source_down = VoxelDownsample(*out.source, config.source_voxel_m, min_range);
+#pragma omp section
+    if (config.target_voxel_m > 0.0) target_down = VoxelDownsample(*out.target, config.target_voxel_m, min_range);
+  }
   if (config.source_voxel_m > 0.0) {
-    PointCloud down = VoxelDownsample(*out.source, config.source_voxel_m, min_range);
-    out.source_own = std::move(down);
+    out.source_own = std::move(source_down);
     out.source = &out.source_own;
   }
   if (config.target_voxel_m > 0.0) {
-    PointCloud down = VoxelDownsample(*out.target, config.target_voxel_m, min_range);
-    out.target_own = std::move(down);
+    out.target_own = std::move(target_down);
     out.target = &out.target_own;
   }
   if (config.source_voxel_m > 0.0 || config.target_voxel_m > 0.0) clock.Lap("downsample");
