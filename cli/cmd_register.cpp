@@ -46,7 +46,7 @@ int Run(const std::vector<std::string>& raw) {
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
       "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] "
       "[--target-voxel M] [--min-range M]\n"
-      "                 [--voxel M --trunc M] [--threads N] [--json]",
+      "                 [--lidar] [--translation-eps M] [--rotation-eps RAD] [--voxel M --trunc M] [--threads N] [--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
@@ -95,7 +95,9 @@ int Run(const std::vector<std::string>& raw) {
                  "ICP distances left at 0 are derived from the clouds (sampling radius = median distance to the 8th\n"
                  "nearest neighbour on a sample, extent = bounding-box diagonal) and printed (--json: \"derived\"). "
                  "For vehicle\n"
-                 "lidar scans --min-range 1.5 drops the vehicle's own returns.\n\n"
+                 "lidar scans --min-range 1.5 drops the vehicle's own returns; --lidar sets the lidar values of every\n"
+                 "ICP flag not given (both clouds at 0.1 m, 1 m -> 0.1 m, 1 mm / 1e-3 rad steps).\n"
+                 "--json: seconds = everything after reading the two files; seconds_by_stage = its parts.\n\n"
               << args.HelpText();
     return 0;
   }
