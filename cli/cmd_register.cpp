@@ -18,14 +18,14 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 
 namespace voxfuse::cli {
 namespace {
 
-/// Point-to-SDF needs a volume: a .vdb map as is, or a cloud fused as one scan from its viewpoint.
-Volume TargetVolume(const std::filesystem::path& file, double voxel, double trunc, int threads) {
-  if (file.extension() == ".vdb") return io::LoadVolume(file);
-  const PointCloud target = io::ReadPointCloud(file);
+/// Point-to-SDF needs a volume: a .vdb map as is, or a cloud (already read) fused as one scan from its viewpoint.
+Volume TargetVolume(const std::filesystem::path& file, const PointCloud& target, double voxel, double trunc,
+                    int threads) {
   if (target.empty()) throw Error(file.string() + ": target cloud has no points");
   const Pose T_world_sensor = target.T_cloud_sensor.value_or(Pose::Identity());
   const PointCloud points_sensor = Transformed(target, T_world_sensor.inverse());
@@ -109,8 +109,11 @@ int Run(const std::vector<std::string>& raw) {
   if (iterations < 1) throw UsageError("--iterations must be >= 1");
   const Pose T_init = args.Has("init") ? io::ReadPoseMatrix(args.Get("init")) : Pose::Identity();
   const PointCloud source = io::ReadPointCloud(args.Get("source"));
-  // Point-to-SDF reads (and fuses) its target inside the timed region: the volume is part of its cost.
-  const PointCloud target = method == "sdf" ? PointCloud{} : io::ReadPointCloud(args.Get("target"));
+  // A .vdb target (sdf) is read here too; a cloud target of sdf is fused inside the timed region.
+  const std::filesystem::path target_file = args.Get("target");
+  const bool vdb_target = method == "sdf" && target_file.extension() == ".vdb";
+  const std::unique_ptr<Volume> target_map = vdb_target ? std::make_unique<Volume>(io::LoadVolume(target_file)) : nullptr;
+  const PointCloud target = vdb_target ? PointCloud{} : io::ReadPointCloud(target_file);
 
   // `seconds`: everything after reading the two files; `seconds_by_stage`: its parts (ICP).
   const auto start = std::chrono::steady_clock::now();
@@ -128,8 +131,10 @@ int Run(const std::vector<std::string>& raw) {
     result = recognition::GlobalRegistration(Transformed(source, T_init), target, c);
     result.T_target_source = result.T_target_source * T_init;
   } else if (method == "sdf") {
-    const Volume volume = TargetVolume(args.Get("target"), args.GetPositive("voxel"), args.GetPositive("trunc"),
-                                       static_cast<int>(threads));
+    const double voxel = args.GetPositive("voxel"), trunc = args.GetPositive("trunc");
+    const Volume fused = vdb_target ? Volume(VolumeConfig{}) : TargetVolume(target_file, target, voxel, trunc,
+                                                                             static_cast<int>(threads));
+    const Volume& volume = vdb_target ? *target_map : fused;
     SdfRegistrationConfig c;
     c.max_iterations = static_cast<int>(iterations);
     c.num_threads = static_cast<int>(threads);
