@@ -11,7 +11,7 @@ if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXFUSE_SANITIZE=address,undefined "${launcher[@]}" \
-  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration"
+  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration;outliers"
 cmake --build build-sanitize -j"$(nproc)"
 # OpenMP's runtime keeps thread pools alive at exit; leak reports from it are not ours.
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1

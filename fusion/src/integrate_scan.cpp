@@ -198,7 +198,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
     const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
     if (!p.allFinite()) continue;
     const double r = p.norm();
-    if (r >= config.min_range_m && r <= config.max_range_m) far = std::max(far, r);
+    if (r > 0.0 && r >= config.min_range_m && r <= config.max_range_m) far = std::max(far, r);
   }
   {
     const double reach = far + volume.truncation_m() + 2.0 * kLeafDim * vs;
@@ -231,7 +231,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
       if (!p.allFinite()) continue;
       const double r = p.norm();
-      if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
+      if (!(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;  // r = 0: no direction
       const Eigen::Vector3d dir = R * (p / r);
       Ray ray;
       for (int k = 0; k < 3; ++k) {

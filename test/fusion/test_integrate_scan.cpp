@@ -155,6 +155,19 @@ TEST(IntegrateScan, ExactValuesAlongOneRay) {
   EXPECT_FALSE(carved.GetVoxel(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
 }
 
+TEST(IntegrateScan, ReturnsAtTheSensorAreSkippedEvenWithoutAMinimumRange) {
+  // Lidar drivers write dropped returns as (0, 0, 0): with min_range 0 they have no direction and used to send
+  // NaN rays into the leaf arithmetic (a crash in `voxfuse register --method sdf` on the real pair).
+  Volume volume({0.1, 0.3});
+  PointCloud scan;
+  scan.points = {{0.0, 0.0, 0.0}, {3.0, 1.0, 0.5}, {0.0, 0.0, 0.0}};
+  ScanIntegrationConfig config;
+  config.min_range_m = 0.0;
+  const IntegrationStats stats = IntegrateScan(volume, scan, Pose::Identity(), config);
+  EXPECT_EQ(stats.points, 1u);
+  EXPECT_GT(volume.ActiveVoxelCount(), 0u);
+}
+
 TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
   const sim::Scene scene = sim::MakeRoomScene(5);
   Volume a({0.05, 0.15}), b({0.05, 0.15});

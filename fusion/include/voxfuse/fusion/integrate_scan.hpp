@@ -17,7 +17,7 @@ struct ScanIntegrationConfig {
   bool integrate_color = false;
 };
 
-/// Fuses one scan taken from T_world_sensor by stepping each valid return's ray (finite, range within
+/// Fuses one scan taken from T_world_sensor by stepping each valid return's ray (finite, range > 0 and within
 /// [min_range_m, max_range_m]): every voxel the segment [range - truncation, range + truncation] passes
 /// (with space_carving: [min_range_m, range + truncation]), and the 8 voxels around the return that its SDF is
 /// interpolated from, get sdf = range - (distance of the voxel centre's projection along the ray), clamped to
