@@ -1,8 +1,12 @@
 #include "args.hpp"
 
+#include <voxfuse/core/error.hpp>
 #include <voxfuse/core/parallel.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace voxfuse::cli {
@@ -113,6 +117,21 @@ long Args::GetInt(const std::string& name) const {
   if (name == "threads" && (value < 0 || value > kMaxThreads))
     throw UsageError("option --threads must be in 0.." + std::to_string(kMaxThreads) + " (0 = all cores), got " + text);
   return value;
+}
+
+void PrepareOutputDir(const std::filesystem::path& dir, const std::string& name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw UsageError("option --" + name + " " + dir.string() + " is a file, not a folder");
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  // A probe file: permissions alone do not tell (root ignores them, read-only mounts ignore them).
+  const fs::path probe = dir / (".voxfuse_write_probe_" + std::to_string(::getpid()));
+  std::FILE* f = std::fopen(probe.c_str(), "wb");
+  if (!f) throw Error(dir.string() + ": the output folder is not writable");
+  std::fclose(f);
+  fs::remove(probe, ec);
 }
 
 }  // namespace voxfuse::cli

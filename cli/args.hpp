@@ -5,6 +5,7 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,9 @@ class Args {
   std::vector<std::string> positionals_;
   bool help_ = false;
 };
+
+/// Creates the output folder of option --`name` (and its parents) and checks it can be written, before a command
+/// does any work. @throw UsageError when the path is a file; voxfuse::Error when it cannot be created or written.
+void PrepareOutputDir(const std::filesystem::path& dir, const std::string& name = "out");
 
 }  // namespace voxfuse::cli

@@ -86,7 +86,14 @@ int Run(const std::vector<std::string>& raw) {
   config.num_threads = static_cast<int>(args.GetInt("threads"));
   if (args.Has("max-range")) config.max_range_m = args.GetPositive("max-range");
   if (config.num_threads < 0) throw UsageError("--threads must be >= 0");
-  int epsg = args.Has("epsg") ? static_cast<int>(args.GetInt("epsg")) : 0;
+  const long epsg_flag = args.Has("epsg") ? args.GetInt("epsg") : 0;
+  // GeoTIFF's ProjectedCSTypeGeoKey holds EPSG codes 1024-32766 (32767 = user-defined); 0 = from the input.
+  if (epsg_flag != 0 && (epsg_flag < 1024 || epsg_flag > 32767))
+    throw UsageError("--epsg must be an EPSG code in 1024..32767, got " + std::to_string(epsg_flag));
+  int epsg = static_cast<int>(epsg_flag);
+  if (args.Has("class") && (args.GetInt("class") < 0 || args.GetInt("class") > 255))
+    throw UsageError("--class must be an ASPRS class in 0..255, got " + args.Get("class"));
+  PrepareOutputDir(out);  // before the work: a read-only or file --out fails now
 
   ElevationMapConfig map_config;
   map_config.cell_size_m = cell;

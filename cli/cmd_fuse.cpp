@@ -137,7 +137,7 @@ int Run(const std::vector<std::string>& raw) {
     if (m < 1) throw UsageError("--max-frames must be >= 1");
     max_frames = static_cast<size_t>(m);
   }
-  fs::create_directories(out);
+  PrepareOutputDir(out);  // before the work: a read-only or file --out fails now, not after the fusion
 
   Volume volume({voxel, trunc});
   FuseTotals totals;

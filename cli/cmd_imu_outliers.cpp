@@ -78,6 +78,7 @@ int Run(const std::vector<std::string>& raw) {
     }
   }
   const fs::path out = args.Get("out");
+  PrepareOutputDir(out);
 
   Detector detector;
   double fit_seconds = 0;

@@ -46,7 +46,8 @@ int Run(const std::vector<std::string>& raw) {
       "voxfuse register --source A --target B [--init T.txt] [--method point|plane|sdf|global] [--max-dist M]\n"
       "                 [--resolution M] [--seed S] [--final-dist M] [--normal-radius M] [--source-voxel M] "
       "[--target-voxel M] [--min-range M]\n"
-      "                 [--lidar] [--translation-eps M] [--rotation-eps RAD] [--voxel M --trunc M] [--threads N] [--json]",
+      "                 [--lidar] [--translation-eps M] [--rotation-eps RAD] [--voxel M --trunc M] [--threads N] "
+      "[--json]",
       {{"source", "source cloud (.pcd, .ply, .bin)", true, false, ""},
        {"target", "target cloud (.pcd, .ply, .bin), or a .vdb map for --method sdf", true, false, ""},
        {"init", "initial T_target_source as a 4x4 row-major text matrix (default identity)", true, false, ""},
@@ -112,7 +113,8 @@ int Run(const std::vector<std::string>& raw) {
   // A .vdb target (sdf) is read here too; a cloud target of sdf is fused inside the timed region.
   const std::filesystem::path target_file = args.Get("target");
   const bool vdb_target = method == "sdf" && target_file.extension() == ".vdb";
-  const std::unique_ptr<Volume> target_map = vdb_target ? std::make_unique<Volume>(io::LoadVolume(target_file)) : nullptr;
+  const std::unique_ptr<Volume> target_map =
+      vdb_target ? std::make_unique<Volume>(io::LoadVolume(target_file)) : nullptr;
   const PointCloud target = vdb_target ? PointCloud{} : io::ReadPointCloud(target_file);
 
   // `seconds`: everything after reading the two files; `seconds_by_stage`: its parts (ICP).
@@ -132,8 +134,8 @@ int Run(const std::vector<std::string>& raw) {
     result.T_target_source = result.T_target_source * T_init;
   } else if (method == "sdf") {
     const double voxel = args.GetPositive("voxel"), trunc = args.GetPositive("trunc");
-    const Volume fused = vdb_target ? Volume(VolumeConfig{}) : TargetVolume(target_file, target, voxel, trunc,
-                                                                             static_cast<int>(threads));
+    const Volume fused = vdb_target ? Volume(VolumeConfig{})
+                                    : TargetVolume(target_file, target, voxel, trunc, static_cast<int>(threads));
     const Volume& volume = vdb_target ? *target_map : fused;
     SdfRegistrationConfig c;
     c.max_iterations = static_cast<int>(iterations);
@@ -172,8 +174,9 @@ int Run(const std::vector<std::string>& raw) {
       throw UsageError("--translation-eps and --rotation-eps must be positive");
     if (c.max_correspondence_distance_m > 0 && c.final_correspondence_distance_m > 0) {
       // Nothing to derive: ICP crops (together with its downsampling) and times every part itself.
-      result = method == "plane" ? IcpPointToPlane(source, target, T_init, c)
-                                 : IcpPointToPoint(source, target, T_init, static_cast<const IcpPointToPointConfig&>(c));
+      result = method == "plane"
+                   ? IcpPointToPlane(source, target, T_init, c)
+                   : IcpPointToPoint(source, target, T_init, static_cast<const IcpPointToPointConfig&>(c));
       stages = result.seconds_by_stage;
     } else {
       // Derive here (on the clouds ICP will see) so that the values used can be printed; ICP keeps set fields.
@@ -189,8 +192,7 @@ int Run(const std::vector<std::string>& raw) {
         for (const auto& [name, value] : d.filled) derived.Add(name, value);
         has_derived = true;
       }
-      stages.emplace_back("derive",
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - cropped).count());
+      stages.emplace_back("derive", std::chrono::duration<double>(std::chrono::steady_clock::now() - cropped).count());
       c.min_range_m = 0.0;  // already applied
       result = method == "plane" ? IcpPointToPlane(src, tgt, T_init, c)
                                  : IcpPointToPoint(src, tgt, T_init, static_cast<const IcpPointToPointConfig&>(c));

@@ -72,7 +72,7 @@ int Run(const std::vector<std::string>& raw) {
   const long frames_limit = args.GetInt("frames"), stride = args.GetInt("stride"), threads = args.GetInt("threads");
   if (frames_limit < 0 || stride < 1 || threads < 0) throw UsageError("--frames >= 0, --stride >= 1, --threads >= 0");
   const std::filesystem::path out = args.Get("out");
-  std::filesystem::create_directories(out);
+  PrepareOutputDir(out);
 
   TrackingConfig tc;
   tc.pixel_stride = static_cast<int>(stride);

@@ -73,6 +73,24 @@ TEST(Cli, BadArgumentsExitNonZeroWithAReason) {
     EXPECT_EQ(r.exit_code, 2) << command << ": " << r.output;
     EXPECT_NE(r.output.find("--threads must be in 0..1024"), std::string::npos) << command << ": " << r.output;
   }
+  // Bad output folders fail before the work (they used to fail only after the whole fusion).
+  const auto dir = voxfuse::test::ScratchDir("cli_bad_out");
+  std::ofstream(dir / "a_file") << "x";
+  const std::string log = voxfuse::test::DataPath("sevenscenes_tsdf_fusion").string();
+  r = RunCli("fuse --depth-log " + log + " --voxel 0.02 --out " + (dir / "a_file").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("is a file, not a folder"), std::string::npos) << r.output;
+  r = RunCli("fuse --depth-log " + log + " --voxel 0.02 --out /proc/voxfuse_never");  // not writable, even by root
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("/proc/voxfuse_never: cannot create the output folder"), std::string::npos) << r.output;
+  // dem's georeference and class flags are range-checked.
+  r = RunCli("dem --las a.las --cell 1 --epsg -1 --out " + (dir / "dem").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--epsg must be an EPSG code"), std::string::npos) << r.output;
+  r = RunCli("dem --las a.las --cell 1 --class 999 --out " + (dir / "dem").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--class must be an ASPRS class in 0..255"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "dem"));  // nothing written for a rejected command
 }
 
 TEST(Cli, InfoNamesMissingAndForeignFiles) {
