@@ -75,6 +75,14 @@ int Run(const std::vector<std::string>& raw) {
     }
   }
   if (e.size() < 3) throw Error(args.Get("est") + ": fewer than 3 poses could be associated with " + args.Get("gt"));
+  // Most of the estimate must be compared, or the errors describe a few poses and look like a result.
+  if (2 * e.size() < est.size())
+    throw Error(args.Get("est") + ": only " + std::to_string(e.size()) + " of its " + std::to_string(est.size()) +
+                " poses have a ground-truth pose in " + args.Get("gt") + " (" + std::to_string(gt.size()) +
+                (by_time ? " poses, matched by timestamp within --max-dt)" : " poses, matched by line)"));
+  if (static_cast<size_t>(delta) >= e.size())
+    throw UsageError("--delta " + std::to_string(delta) + " must be smaller than the " + std::to_string(e.size()) +
+                     " compared poses");
   const TrajectoryErrors r = EvaluateTrajectory(e, g, static_cast<int>(delta));
   if (args.Has("json")) {
     JsonObject json;

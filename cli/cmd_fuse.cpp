@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 
 struct FuseTotals {
   size_t frames = 0, points = 0, voxel_updates = 0;
+  size_t frames_without_pose = 0;  ///< depth frames skipped: missing or non-finite pose (7-Scenes: lost tracking)
   double integrate_seconds = 0.0;
   Pose T_world_preview = Pose::Identity();
   double preview_range_m = 10.0;
@@ -73,11 +74,16 @@ void FuseDepth(const io::DepthLog& log, Volume& volume, const DepthIntegrationCo
           Timed([&] { stats = IntegrateDepth(volume, depth, log.camera, *frame.T_world_camera, config); });
       totals.points += stats.points, totals.voxel_updates += stats.voxel_updates, ++totals.frames;
       used.push_back(ids[n]);
+    } else {
+      ++totals.frames_without_pose;
     }
     bar.Update(n + 1);
   }
   bar.Finish();
   Require(!used.empty(), "fuse: no frame of the log has a pose");
+  if (totals.frames_without_pose > 0)
+    std::cerr << "fuse: skipped " << totals.frames_without_pose
+              << " frame(s) without a pose (missing or non-finite pose file)\n";
   // Preview from the middle frame, backed off 0.5 m along its optical axis.
   totals.T_world_preview = *log.frames[used[used.size() / 2]].T_world_camera * Eigen::Translation3d(0, 0, -0.5);
   totals.preview_range_m = config.max_depth_m + 1.0;
@@ -157,6 +163,8 @@ int Run(const std::vector<std::string>& raw) {
     FuseDepth(log, volume, config, Selected(log.frames.size(), stride, max_frames), totals);
   }
 
+  if (totals.points == 0)
+    throw Error("fuse: no valid measurement in the log (every scan or image is empty or out of range), no map written");
   io::SaveVolume(volume, out / "map.vdb");
   io::WriteMeshPly(ExtractMesh(volume), out / "mesh.ply");
   PinholeCamera preview_camera;
@@ -169,6 +177,7 @@ int Run(const std::vector<std::string>& raw) {
   if (args.Has("json")) {
     JsonObject json;
     json.Add("frames", totals.frames)
+        .Add("frames_without_pose", totals.frames_without_pose)
         .Add("points", totals.points)
         .Add("active_voxels", volume.ActiveVoxelCount())
         .Add("memory_bytes", volume.MemoryBytes())

@@ -93,6 +93,57 @@ TEST(Cli, BadArgumentsExitNonZeroWithAReason) {
   EXPECT_FALSE(std::filesystem::exists(dir / "dem"));  // nothing written for a rejected command
 }
 
+TEST(Cli, EvalTrajRefusesTrajectoriesThatBarelyOverlap) {
+  const auto dir = voxfuse::test::ScratchDir("cli_eval_traj");
+  auto write_kitti = [&](const std::string& name, int rows) {
+    std::ofstream out(dir / name);
+    for (int i = 0; i < rows; ++i) out << "1 0 0 " << 0.1 * i << " 0 1 0 0 0 0 1 0\n";
+    return (dir / name).string();
+  };
+  const std::string est = write_kitti("est.txt", 150), gt3 = write_kitti("gt3.txt", 3);
+  const std::string gt150 = write_kitti("gt150.txt", 150);
+  RunResult r = RunCli("eval-traj --est " + est + " --gt " + gt3);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("only 3 of its 150 poses"), std::string::npos) << r.output;
+  r = RunCli("eval-traj --est " + est + " --gt " + gt150 + " --delta 150");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--delta 150 must be smaller than the 150 compared poses"), std::string::npos) << r.output;
+  r = RunCli("eval-traj --json --est " + est + " --gt " + gt150 + " --delta 149");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NEAR(JsonField(r.output, "ate_rmse_m"), 0.0, 1e-9);  // identical trajectories
+}
+
+TEST(Cli, FuseCountsFramesWithoutAPoseAndRefusesAnEmptyLog) {
+  namespace fs = std::filesystem;
+  const auto dir = voxfuse::test::ScratchDir("cli_fuse_nan_pose");
+  const fs::path src = voxfuse::test::DataPath("sevenscenes_tsdf_fusion");
+  fs::create_directories(dir / "log" / "frames");
+  fs::copy_file(src / "camera-intrinsics.txt", dir / "log" / "camera-intrinsics.txt",
+                fs::copy_options::overwrite_existing);
+  for (const char* f : {"frame-000000", "frame-000001", "frame-000002"}) {
+    fs::copy_file(src / "frames" / (std::string(f) + ".depth.png"),
+                  dir / "log" / "frames" / (std::string(f) + ".depth.png"), fs::copy_options::overwrite_existing);
+    fs::copy_file(src / "frames" / (std::string(f) + ".pose.txt"),
+                  dir / "log" / "frames" / (std::string(f) + ".pose.txt"), fs::copy_options::overwrite_existing);
+  }
+  std::ofstream(dir / "log" / "frames" / "frame-000001.pose.txt") << "nan 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  RunResult r =
+      RunCli("fuse --json --voxel 0.04 --depth-log " + (dir / "log").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("skipped 1 frame(s) without a pose"), std::string::npos) << r.output;
+  EXPECT_EQ(JsonField(r.output, "frames"), 2);
+  EXPECT_EQ(JsonField(r.output, "frames_without_pose"), 1);
+
+  // A KITTI log whose only scan is empty: an error, and no map.
+  fs::create_directories(dir / "kitti" / "velodyne");
+  std::ofstream(dir / "kitti" / "velodyne" / "000000.bin", std::ios::binary).flush();
+  std::ofstream(dir / "kitti" / "poses.txt") << "1 0 0 0 0 1 0 0 0 0 1 0\n";
+  r = RunCli("fuse --voxel 0.1 --kitti " + (dir / "kitti").string() + " --out " + (dir / "kitti_out").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no valid measurement"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "kitti_out" / "map.vdb"));
+}
+
 TEST(Cli, InfoNamesMissingAndForeignFiles) {
   const auto dir = voxfuse::test::ScratchDir("cli_info");
   RunResult r = RunCli("info " + (dir / "missing.vdb").string());
