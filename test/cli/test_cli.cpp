@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
+
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -11,32 +13,9 @@
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult RunCli(const std::string& arguments) {
-  const std::string command = std::string(VOXFUSE_CLI) + " " + arguments + " 2>&1";
-  RunResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) result.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-/// The number after "key": in a one-line JSON object.
-double JsonField(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) {
-    ADD_FAILURE() << "no numeric field " << key << " in " << json;
-    return -1;
-  }
-  return std::stod(m[1]);
-}
+using voxfuse::test::JsonField;
+using voxfuse::test::RunCli;
+using voxfuse::test::RunResult;
 
 TEST(Cli, HelpForEverySubcommand) {
   const RunResult top = RunCli("--help");

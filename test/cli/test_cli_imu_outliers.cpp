@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
+
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -15,33 +17,11 @@
 
 namespace {
 
+using voxfuse::test::JsonField;
+using voxfuse::test::RunCli;
+using voxfuse::test::RunResult;
+
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult RunCli(const std::string& arguments) {
-  const std::string command = std::string(VOXFUSE_CLI) + " " + arguments + " 2>&1";
-  RunResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) result.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-double JsonNumber(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) {
-    ADD_FAILURE() << "no numeric field " << key << " in " << json;
-    return -1;
-  }
-  return std::stod(m[1]);
-}
 
 std::vector<std::string> Lines(const fs::path& file) {
   std::ifstream in(file);
@@ -102,11 +82,11 @@ TEST(CliImuOutliers, FlagsAFrozenSensorInTheRealLogAndReusesItsModel) {
       // Row i of outliers.csv is line i of test.csv: the windows ending at lines 5010..5200 hold >= 10 repeats.
       if (i >= 5010 && i <= 5200) frozen_flagged += flag;
     }
-    EXPECT_EQ(JsonNumber(r.output, "flagged"), flagged) << method;
-    EXPECT_EQ(JsonNumber(r.output, "windows"), 14560 - 199);
+    EXPECT_EQ(JsonField(r.output, "flagged"), flagged) << method;
+    EXPECT_EQ(JsonField(r.output, "windows"), 14560 - 199);
     EXPECT_EQ(frozen_flagged, 191) << method << ": every window with a frozen stretch is flagged";
-    EXPECT_LE(JsonNumber(r.output, "flagged_fraction"), 0.05 + 400.0 / 14361) << method;  // clean rate + the fault
-    EXPECT_GT(JsonNumber(r.output, "threshold"), 0);
+    EXPECT_LE(JsonField(r.output, "flagged_fraction"), 0.05 + 400.0 / 14361) << method;  // clean rate + the fault
+    EXPECT_GT(JsonField(r.output, "threshold"), 0);
 
     // The saved model gives the same file.
     const RunResult again = RunCli("imu-outliers --model " + (dir / (std::string(method) + ".model")).string() +
