@@ -7,3 +7,5 @@ voxfuse_add_test(test_io
 if(TARGET voxfuse::fusion)
   voxfuse_add_test(test_dem_io SOURCES test_dem_io.cpp DEPS voxfuse::fusion voxfuse::io)
 endif()
+# LAZ decoding against the uncompressed twins in ../shared/data/laz_las_pairs.
+voxfuse_add_test(test_laz SOURCES test_laz.cpp DEPS voxfuse::io voxfuse::core)

@@ -1,0 +1,206 @@
+#include "laz_arith.hpp"
+
+namespace voxfuse::io::detail {
+namespace {
+constexpr std::uint32_t kBitLengthShift = 13, kBitMaxCount = 1u << 13;
+constexpr std::uint32_t kSymLengthShift = 15, kSymMaxCount = 1u << 15;
+}  // namespace
+
+void LazBitModel::Update() {
+  // Halve the counts when they grow too large so the model keeps adapting.
+  if ((bit_count += update_cycle) > kBitMaxCount) {
+    bit_count = (bit_count + 1) >> 1;
+    bit_0_count = (bit_0_count + 1) >> 1;
+    if (bit_0_count == bit_count) ++bit_count;
+  }
+  const std::uint32_t scale = 0x80000000u / bit_count;
+  bit_0_prob = (bit_0_count * scale) >> (31 - kBitLengthShift);
+  update_cycle = (5 * update_cycle) >> 2;
+  if (update_cycle > 64) update_cycle = 64;
+  bits_until_update = update_cycle;
+}
+
+LazSymbolModel::LazSymbolModel(std::uint32_t n) : symbols(n), last_symbol(n - 1) {
+  if (n > 16) {
+    std::uint32_t table_bits = 3;
+    while (n > (1u << (table_bits + 2))) ++table_bits;
+    table_size = 1u << table_bits;
+    table_shift = kSymLengthShift - table_bits;
+    decoder_table.assign(table_size + 2, 0);
+  }
+  distribution.assign(n, 0);
+  symbol_count.assign(n, 1);
+  total_count = 0;
+  update_cycle = n;
+  Update();
+  symbols_until_update = update_cycle = (n + 6) >> 1;
+}
+
+void LazSymbolModel::Update() {
+  if ((total_count += update_cycle) > kSymMaxCount) {
+    total_count = 0;
+    for (std::uint32_t k = 0; k < symbols; ++k) total_count += (symbol_count[k] = (symbol_count[k] + 1) >> 1);
+  }
+  const std::uint32_t scale = 0x80000000u / total_count;
+  std::uint32_t sum = 0, s = 0;
+  for (std::uint32_t k = 0; k < symbols; ++k) {
+    distribution[k] = (scale * sum) >> (31 - kSymLengthShift);
+    sum += symbol_count[k];
+    if (table_size != 0) {
+      const std::uint32_t w = distribution[k] >> table_shift;
+      while (s < w) decoder_table[++s] = k - 1;
+    }
+  }
+  if (table_size != 0) {
+    decoder_table[0] = 0;
+    while (s <= table_size) decoder_table[++s] = symbols - 1;
+  }
+  update_cycle = (5 * update_cycle) >> 2;
+  const std::uint32_t max_cycle = (symbols + 6) << 3;
+  if (update_cycle > max_cycle) update_cycle = max_cycle;
+  symbols_until_update = update_cycle;
+}
+
+std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
+  std::uint32_t sym, x, y = length_;
+  if (m.table_size != 0) {
+    // The table brackets the symbol; a short binary search finishes.
+    const std::uint32_t dv = value_ / (length_ >>= kSymLengthShift);
+    const std::uint32_t t = dv >> m.table_shift;
+    sym = m.decoder_table[t];
+    std::uint32_t n = m.decoder_table[t + 1] + 1;
+    while (n > sym + 1) {
+      const std::uint32_t k = (sym + n) >> 1;
+      if (m.distribution[k] > dv) n = k;
+      else sym = k;
+    }
+    x = m.distribution[sym] * length_;
+    if (sym != m.last_symbol) y = m.distribution[sym + 1] * length_;
+  } else {
+    x = sym = 0;
+    length_ >>= kSymLengthShift;
+    std::uint32_t n = m.symbols, k = n >> 1;
+    do {
+      const std::uint32_t z = length_ * m.distribution[k];
+      if (z > value_) {
+        n = k;
+        y = z;
+      } else {
+        sym = k;
+        x = z;
+      }
+    } while ((k = (sym + n) >> 1) != sym);
+  }
+  value_ -= x;
+  length_ = y - x;
+  if (length_ < kMinLength) Renormalise();
+  ++m.symbol_count[sym];
+  if (--m.symbols_until_update == 0) m.Update();
+  return sym;
+}
+
+LazIntegerDecoder::LazIntegerDecoder(std::uint32_t bits, std::uint32_t contexts, std::uint32_t bits_high)
+    : bits_(bits), contexts_(contexts), bits_high_(bits_high) {
+  if (bits_ != 0 && bits_ < 32) {
+    corr_bits_ = bits_;
+    corr_range_ = 1u << bits_;
+    corr_min_ = -static_cast<std::int32_t>(corr_range_ / 2);
+  } else {
+    corr_bits_ = 32;
+    corr_range_ = 0;
+    corr_min_ = INT32_MIN;
+  }
+  Reset();
+}
+
+void LazIntegerDecoder::Reset() {
+  m_bits_.assign(contexts_, LazSymbolModel(corr_bits_ + 1));
+  m_corrector0_ = LazBitModel{};
+  m_corrector_.clear();
+  m_corrector_.reserve(corr_bits_);
+  for (std::uint32_t i = 1; i <= corr_bits_; ++i)
+    m_corrector_.emplace_back(i <= bits_high_ ? 1u << i : 1u << bits_high_);
+  k_ = 0;
+}
+
+std::int32_t LazIntegerDecoder::ReadCorrector(LazDecoder& dec, LazSymbolModel& bits_model) {
+  k_ = dec.DecodeSymbol(bits_model);
+  if (k_ == 0) return static_cast<std::int32_t>(dec.DecodeBit(m_corrector0_));
+  if (k_ >= 32) return corr_min_;
+  std::uint32_t c;
+  if (k_ <= bits_high_) {
+    c = dec.DecodeSymbol(m_corrector_[k_ - 1]);
+  } else {
+    // The high bits are modelled, the low k - bits_high bits are near uniform and sent raw.
+    const std::uint32_t low_bits = k_ - bits_high_;
+    c = dec.DecodeSymbol(m_corrector_[k_ - 1]);
+    c = (c << low_bits) | dec.ReadBits(low_bits);
+  }
+  // Class k holds the corrections in [-(2^k - 1), -2^(k-1)] and [2^(k-1) + 1, 2^k].
+  const std::int64_t value = c >= (1u << (k_ - 1)) ? static_cast<std::int64_t>(c) + 1
+                                                     : static_cast<std::int64_t>(c) - ((1ll << k_) - 1);
+  return static_cast<std::int32_t>(value);
+}
+
+std::int32_t LazIntegerDecoder::Decode(LazDecoder& dec, std::int32_t prediction, std::uint32_t context) {
+  // Unsigned sum: the encoder's arithmetic wraps modulo 2^32.
+  auto real = static_cast<std::int32_t>(static_cast<std::uint32_t>(prediction) +
+                                        static_cast<std::uint32_t>(ReadCorrector(dec, m_bits_[context])));
+  if (corr_range_ != 0) {
+    if (real < 0) real += static_cast<std::int32_t>(corr_range_);
+    else if (real >= static_cast<std::int32_t>(corr_range_)) real -= static_cast<std::int32_t>(corr_range_);
+  }
+  return real;
+}
+
+void LazMedian5::Add(std::int32_t v) {
+  if (high_) {
+    if (v < v_[2]) {
+      v_[4] = v_[3];
+      v_[3] = v_[2];
+      if (v < v_[0]) {
+        v_[2] = v_[1];
+        v_[1] = v_[0];
+        v_[0] = v;
+      } else if (v < v_[1]) {
+        v_[2] = v_[1];
+        v_[1] = v;
+      } else {
+        v_[2] = v;
+      }
+    } else {
+      if (v < v_[3]) {
+        v_[4] = v_[3];
+        v_[3] = v;
+      } else {
+        v_[4] = v;
+      }
+      high_ = false;
+    }
+  } else {
+    if (v_[2] < v) {
+      v_[0] = v_[1];
+      v_[1] = v_[2];
+      if (v_[4] < v) {
+        v_[2] = v_[3];
+        v_[3] = v_[4];
+        v_[4] = v;
+      } else if (v_[3] < v) {
+        v_[2] = v_[3];
+        v_[3] = v;
+      } else {
+        v_[2] = v;
+      }
+    } else {
+      if (v_[1] < v) {
+        v_[0] = v_[1];
+        v_[1] = v;
+      } else {
+        v_[0] = v;
+      }
+      high_ = true;
+    }
+  }
+}
+
+}  // namespace voxfuse::io::detail

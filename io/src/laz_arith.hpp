@@ -1,0 +1,148 @@
+// Internal: the entropy decoder of LAZ (LAZ specification 1.4: an adaptive range coder after Amir Said's
+// FastAC, 32-bit state, bytes read big-endian), its adaptive bit and symbol models, and the integer decompressor
+// that codes a correction to a prediction as (bit count k, k low bits).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace voxfuse::io::detail {
+
+/// Thrown by the decoder when it needs bytes past the end of its buffer; the chunk reader turns it into a
+/// voxfuse::Error naming the file and the chunk. (A LAZ encoder pads its stream, so a valid chunk never overruns.)
+struct LazOverrun {};
+
+/// Bytes of one arithmetic-coded stream (a pointwise chunk or one layer of a layered chunk).
+struct LazBytes {
+  const unsigned char* p = nullptr;
+  const unsigned char* end = nullptr;
+  unsigned char Next() {
+    if (p == end) throw LazOverrun{};
+    return *p++;
+  }
+};
+
+/// Adaptive binary model: probability of 0 in 13 bits, re-estimated on a growing cycle (at most every 64 bits).
+struct LazBitModel {
+  std::uint32_t bit_0_count = 1, bit_count = 2, bit_0_prob = 1u << 12, bits_until_update = 4, update_cycle = 4;
+  void Update();
+};
+
+/// Adaptive model over `symbols` values: cumulative distribution in 15 bits, plus for more than 16 symbols a
+/// lookup table that narrows the binary search during decoding.
+class LazSymbolModel {
+ public:
+  explicit LazSymbolModel(std::uint32_t symbols = 2);
+  void Update();
+
+  std::uint32_t symbols = 0, last_symbol = 0;
+  std::uint32_t table_size = 0, table_shift = 0;
+  std::uint32_t total_count = 0, update_cycle = 0, symbols_until_update = 0;
+  std::vector<std::uint32_t> distribution, symbol_count, decoder_table;
+};
+
+class LazDecoder {
+ public:
+  static constexpr std::uint32_t kMinLength = 0x01000000u;
+
+  /// Starts decoding `bytes` (reads the first four).
+  void Init(LazBytes bytes) {
+    in_ = bytes;
+    length_ = 0xFFFFFFFFu;
+    value_ = 0;
+    for (int i = 0; i < 4; ++i) value_ = (value_ << 8) | in_.Next();
+  }
+
+  std::uint32_t DecodeBit(LazBitModel& m) {
+    const std::uint32_t x = m.bit_0_prob * (length_ >> 13);
+    std::uint32_t sym;
+    if (value_ < x) {
+      length_ = x;
+      ++m.bit_0_count;
+      sym = 0;
+    } else {
+      value_ -= x;
+      length_ -= x;
+      sym = 1;
+    }
+    if (length_ < kMinLength) Renormalise();
+    if (--m.bits_until_update == 0) m.Update();
+    return sym;
+  }
+
+  std::uint32_t DecodeSymbol(LazSymbolModel& m);
+
+  /// `bits` (1-32) raw bits, coded with a uniform distribution.
+  std::uint32_t ReadBits(std::uint32_t bits) {
+    if (bits > 19) {
+      const std::uint32_t low = ReadShort();
+      return (ReadBits(bits - 16) << 16) | low;
+    }
+    const std::uint32_t sym = value_ / (length_ >>= bits);
+    value_ -= length_ * sym;
+    if (length_ < kMinLength) Renormalise();
+    return sym;
+  }
+  std::uint32_t ReadShort() {
+    const std::uint32_t sym = value_ / (length_ >>= 16);
+    value_ -= length_ * sym;
+    if (length_ < kMinLength) Renormalise();
+    return sym;
+  }
+  std::uint32_t ReadInt() {
+    const std::uint32_t low = ReadShort();
+    return (ReadShort() << 16) | low;
+  }
+
+ private:
+  void Renormalise() {
+    do {
+      value_ = (value_ << 8) | in_.Next();
+    } while ((length_ <<= 8) < kMinLength);
+  }
+
+  LazBytes in_;
+  std::uint32_t value_ = 0, length_ = 0;
+};
+
+/// Decodes integers of `bits` bits as prediction + correction; the correction's magnitude class k (its bit
+/// count) is coded with one symbol model per context, its value with one model per k (the low bits beyond
+/// `bits_high` raw). Results wrap modulo 2^bits, as the encoder's do.
+class LazIntegerDecoder {
+ public:
+  explicit LazIntegerDecoder(std::uint32_t bits = 16, std::uint32_t contexts = 1, std::uint32_t bits_high = 8);
+  /// Fresh models (the start of a chunk).
+  void Reset();
+  std::int32_t Decode(LazDecoder& dec, std::int32_t prediction, std::uint32_t context = 0);
+  /// The magnitude class k of the last correction: LAZ uses it as a context for the next coordinate.
+  std::uint32_t k() const { return k_; }
+
+ private:
+  std::int32_t ReadCorrector(LazDecoder& dec, LazSymbolModel& bits_model);
+
+  std::uint32_t bits_, contexts_, bits_high_;
+  std::uint32_t corr_bits_ = 0, corr_range_ = 0;
+  std::int32_t corr_min_ = 0;
+  std::uint32_t k_ = 0;
+  std::vector<LazSymbolModel> m_bits_;
+  LazBitModel m_corrector0_;
+  std::vector<LazSymbolModel> m_corrector_;  ///< index k-1 for k = 1..corr_bits
+};
+
+/// Running median of the last five values (approximate, as LAZ defines it: insertion alternates ends).
+class LazMedian5 {
+ public:
+  void Add(std::int32_t v);
+  std::int32_t Get() const { return v_[2]; }
+
+ private:
+  std::int32_t v_[5] = {0, 0, 0, 0, 0};
+  bool high_ = true;
+};
+
+/// Wraps a byte sum into 0..255 (the LAZ "fold").
+inline std::uint8_t U8Fold(int n) { return static_cast<std::uint8_t>(n < 0 ? n + 256 : n > 255 ? n - 256 : n); }
+inline int U8Clamp(int n) { return n <= 0 ? 0 : n >= 255 ? 255 : n; }
+
+}  // namespace voxfuse::io::detail
