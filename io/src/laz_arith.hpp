@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -103,7 +104,7 @@ class LazDecoder {
   }
 
   LazBytes in_;
-  std::uint32_t value_ = 0, length_ = 0;
+  std::uint32_t value_ = 0, length_ = 0xFFFFFFFFu;  // a decoder never Init()ed overruns, never divides by 0
 };
 
 /// Decodes integers of `bits` bits as prediction + correction; the correction's magnitude class k (its bit
@@ -128,6 +129,21 @@ class LazIntegerDecoder {
   std::vector<LazSymbolModel> m_bits_;
   LazBitModel m_corrector0_;
   std::vector<LazSymbolModel> m_corrector_;  ///< index k-1 for k = 1..corr_bits
+};
+
+/// Per-context symbol models created on first use, as LAZ creates them (a fresh model's state is part of the
+/// format, so this only saves building models for contexts a chunk never visits).
+class LazLazyModels {
+ public:
+  LazLazyModels(size_t contexts, std::uint32_t symbols) : models_(contexts), symbols_(symbols) {}
+  LazSymbolModel& operator[](size_t i) {
+    if (!models_[i]) models_[i] = std::make_unique<LazSymbolModel>(symbols_);
+    return *models_[i];
+  }
+
+ private:
+  std::vector<std::unique_ptr<LazSymbolModel>> models_;
+  std::uint32_t symbols_;
 };
 
 /// Running median of the last five values (approximate, as LAZ defines it: insertion alternates ends).

@@ -38,8 +38,15 @@ std::vector<LazChunkEntry> DecodeChunkTable(const LazVlr& vlr, LazBytes table, s
   for (size_t i = 0; i < chunks.size(); ++i) {
     LazChunkEntry& chunk = chunks[i];
     if (!variable) chunk.point_count = i + 1 < chunks.size() ? vlr.chunk_size : point_count - first;
-    if (chunk.point_count == 0 || first + chunk.point_count > point_count)
-      throw LazCorrupt{"chunk table point counts exceed the header's " + std::to_string(point_count) + " points"};
+    if (chunk.point_count == 0 || first + chunk.point_count > point_count ||
+        (!variable && chunk.point_count > vlr.chunk_size))
+      throw LazCorrupt{"chunk table point counts do not fit the header's " + std::to_string(point_count) +
+                       " points"};
+    // Even a chunk of identical points costs about 0.008 bits per point (the adaptive models' most likely
+    // symbols never reach probability 1), so more than 4096 points per byte is corrupt, not compressible.
+    if (chunk.point_count > 4096 * (chunk.bytes + 16))
+      throw LazCorrupt{"chunk " + std::to_string(i) + " claims " + std::to_string(chunk.point_count) +
+                       " points in " + std::to_string(chunk.bytes) + " bytes"};
     chunk.offset = offset;
     chunk.first_point = first;
     offset += chunk.bytes;

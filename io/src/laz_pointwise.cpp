@@ -3,7 +3,6 @@
 #include "laz_chunk.hpp"
 
 #include <cstring>
-#include <memory>
 
 namespace voxfuse::io::detail {
 namespace {
@@ -27,21 +26,6 @@ template <typename T>
 void Put(unsigned char* p, T v) {
   std::memcpy(p, &v, sizeof(T));
 }
-
-// Per-context symbol models created on first use (LAZ creates them lazily, and a fresh model's state is part of
-// the format, so creating them eagerly would give the same result but cost time for 256 contexts).
-class LazyModels {
- public:
-  LazyModels(size_t contexts, std::uint32_t symbols) : models_(contexts), symbols_(symbols) {}
-  LazSymbolModel& operator[](size_t i) {
-    if (!models_[i]) models_[i] = std::make_unique<LazSymbolModel>(symbols_);
-    return *models_[i];
-  }
-
- private:
-  std::vector<std::unique_ptr<LazSymbolModel>> models_;
-  std::uint32_t symbols_;
-};
 
 // One item's decoder: Read() writes the item's bytes of the next record.
 class ItemDecoder {
@@ -109,7 +93,7 @@ class Point10 final : public ItemDecoder {
   LazIntegerDecoder ic_intensity_{16, 4};
   LazSymbolModel m_scan_angle_[2] = {LazSymbolModel(256), LazSymbolModel(256)};
   LazIntegerDecoder ic_source_{16};
-  LazyModels m_bit_byte_{256, 256}, m_classification_{256, 256}, m_user_data_{256, 256};
+  LazLazyModels m_bit_byte_{256, 256}, m_classification_{256, 256}, m_user_data_{256, 256};
   LazIntegerDecoder ic_dx_{32, 2}, ic_dy_{32, 22}, ic_z_{32, 20};
 };
 
