@@ -1,5 +1,7 @@
-// Airborne lidar tiles: uncompressed LAS 1.0-1.4, point data formats 0-10.
+// Airborne lidar tiles: LAS 1.0-1.4, point data formats 0-10, uncompressed or LAZ-compressed (io/laz.hpp).
 #pragma once
+
+#include <voxfuse/core/types.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -53,10 +55,28 @@ struct LasReadConfig {
   std::optional<Eigen::Vector3d> origin;  ///< local origin [file units]; default: floor of the header minimum
 };
 
-/// Reads an uncompressed LAS file. Coordinates = int32 record * scale + offset (header), then minus the origin.
-/// @throw voxfuse::Error naming the file when it is missing, not LAS ("LASF"), LAZ-compressed (point format
-/// bit 7/6 set or .laz: "LAZ compressed ... not supported"), an unknown point format, has a record length shorter
-/// than the format needs, or holds fewer point records than the header counts (truncated).
+/// Reads a LAS file, or a LAZ file (point format byte with bit 7 set, decoded by LazReader, see io/laz.hpp).
+/// Coordinates = int32 record * scale + offset (header), then minus the origin.
+/// @throw voxfuse::Error naming the file when it is missing, not LAS ("LASF"), an unknown point format, has a
+/// record length shorter than the format needs, or holds fewer point records than the header counts
+/// (truncated); for LAZ also as LazReader throws (a LAZ item or version this decoder does not support, a bad
+/// LASzip VLR, chunk table or chunk), and for a .laz file whose points are not compressed ("not supported").
 LasCloud ReadLas(const std::filesystem::path& file, const LasReadConfig& config = {});
+
+struct LasWriteConfig {
+  Eigen::Vector3d scale = Eigen::Vector3d::Constant(0.001);  ///< coordinate resolution [cloud units], > 0
+  std::optional<Eigen::Vector3d> offset;  ///< default: the cloud's minimum rounded down to a whole unit
+};
+
+/// Writes `cloud` as uncompressed LAS 1.2: point format 2 (colours as 16-bit) when it has colours, else 0; every
+/// point a single return of class 0 (never classified). Atomic.
+/// @throw voxfuse::Error naming the file when a scale is not positive, a coordinate is not finite or does not
+/// fit the int32 record at this scale and offset, or the write fails.
+void WriteLas(const std::filesystem::path& file, const PointCloud& cloud, const LasWriteConfig& config = {});
+
+/// Writes the points of a LAS or LAZ file as uncompressed LAS, record for record, keeping the header fields,
+/// VLRs (less the LASzip VLR) and 1.4 EVLRs: LAZ -> LAS is lossless. Decodes in bounded memory. Atomic.
+/// @throw voxfuse::Error naming the input as ReadLas does, or the output when the write fails.
+void WriteLasRecordsOf(const std::filesystem::path& input, const std::filesystem::path& output);
 
 }  // namespace voxfuse::io
