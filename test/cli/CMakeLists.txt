@@ -1,5 +1,5 @@
 if(TARGET voxfuse)
-  voxfuse_add_test(test_cli SOURCES test_cli.cpp DEPS voxfuse::core)
+  voxfuse_add_test(test_cli SOURCES test_cli.cpp test_cli_convert.cpp DEPS voxfuse::core)
   target_compile_definitions(test_cli PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
   add_dependencies(test_cli voxfuse)
 endif()
