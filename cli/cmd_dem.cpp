@@ -54,7 +54,7 @@ int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse dem (--kitti DIR | --las FILE... | --cloud FILE... | --map MAP.vdb) --cell M --out DIR [--json]",
       {{"kitti", "KITTI-style log folder (velodyne/*.bin, poses)", true, false, ""},
-       {"las", "LAS tile (uncompressed 1.0-1.4), repeatable", true, true, ""},
+       {"las", "LAS or LAZ tile (1.0-1.4), repeatable", true, true, ""},
        {"cloud", "PCD or PLY cloud in world coordinates, repeatable", true, true, ""},
        {"map", "a fused TSDF volume (.vdb: DEM from its zero crossings) or a saved DEM (dem.vdb)", true, false, ""},
        {"cell", "DEM cell size in the input's horizontal unit (m, or ft for a feet LAS)", true, false, ""},

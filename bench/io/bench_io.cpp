@@ -3,14 +3,23 @@
 //   PLY binary (258342 points), PLY ascii CRLF (Stanford bunny, 40256 points + range_grid).
 // voxfuse returns double-precision points with NaNs dropped; PCL returns pcl::PointXYZ (float) keeping NaNs
 // (organised) - each side does its library's natural job. Counter "points" is what each reader delivered.
+// LAZ decoding (issue 18): points/s of LazReader against reading the uncompressed twin, on the LAZ/LAS pairs of
+// laz_las_pairs (1065 points format 3 pointwise, 1000 points format 6 layered; one chunk each). The files are
+// tiny, so each iteration decodes 64 copies, spread over the threads as independent chunks would be.
 // Also: 16-bit depth PNG read (voxfuse ReadDepthPng = OpenCV decode + conversion to metres) vs bare cv::imread.
 #include "bench_data.hpp"
 
 #include <voxfuse/io/image_io.hpp>
+#include <voxfuse/io/las.hpp>
+#include <voxfuse/io/laz.hpp>
 #include <voxfuse/io/point_cloud_io.hpp>
 
 #include <benchmark/benchmark.h>
+#include <omp.h>
 #include <opencv2/imgcodecs.hpp>
+
+#include <cstring>
+#include <fstream>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_cloud.h>
@@ -56,6 +65,67 @@ void BM_Pcl_ReadCloud(benchmark::State& state) {
 
 BENCHMARK(BM_Voxfuse_ReadCloud)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pcl_ReadCloud)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+
+const char* kLazPairs[] = {"laz_las_pairs/simple", "laz_las_pairs/1_4_w_evlr"};
+constexpr int kCopies = 64;
+
+// Decodes kCopies copies of the file on `threads` threads; `read` returns the points it delivered.
+template <typename Read>
+void DecodeCopies(benchmark::State& state, const std::string& extension, Read read) {
+  const std::string relative = std::string(kLazPairs[state.range(0)]) + extension;
+  if (!bench::HaveData(relative)) return state.SkipWithError("dataset missing");
+  const auto path = bench::DataPath(relative);
+  const int threads = static_cast<int>(state.range(1));
+  size_t points = 0;
+  for (auto _ : state) {
+    size_t total = 0;
+#pragma omp parallel for num_threads(threads) reduction(+ : total) schedule(dynamic, 1)
+    for (int c = 0; c < kCopies; ++c) total += read(path);
+    points = total;
+  }
+  state.counters["points/s"] =
+      benchmark::Counter(static_cast<double>(points) * state.iterations(), benchmark::Counter::kIsRate);
+  state.SetLabel(relative);
+}
+
+// LAZ -> uncompressed records (the decoder alone).
+void BM_Voxfuse_LazRecords(benchmark::State& state) {
+  DecodeCopies(state, ".laz", [](const std::filesystem::path& path) {
+    io::LazReadConfig config;
+    config.num_threads = 1;
+    io::LazReader reader(path, config);
+    std::string records;
+    size_t n = 0;
+    while (reader.Next(records)) n += records.size() / static_cast<size_t>(reader.header().record_length);
+    return n;
+  });
+}
+// The twin's records read from the LAS file (what the decoder replaces).
+void BM_Peer_LazRecords(benchmark::State& state) {
+  DecodeCopies(state, ".las", [](const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes(std::istreambuf_iterator<char>(in), {});
+    benchmark::DoNotOptimize(bytes.data());
+    std::uint32_t offset;
+    std::uint16_t record;
+    std::memcpy(&offset, bytes.data() + 96, 4);
+    std::memcpy(&record, bytes.data() + 105, 2);
+    return (bytes.size() - offset) / record;
+  });
+}
+// The whole ReadLas (records -> LasCloud): .laz against .las.
+void BM_Voxfuse_ReadLaz(benchmark::State& state) {
+  DecodeCopies(state, ".laz", [](const std::filesystem::path& path) { return io::ReadLas(path).size(); });
+}
+void BM_Peer_ReadLaz(benchmark::State& state) {
+  DecodeCopies(state, ".las", [](const std::filesystem::path& path) { return io::ReadLas(path).size(); });
+}
+
+#define VOXFUSE_LAZ_ARGS ArgsProduct({{0, 1}, {1, 2}})->ArgNames({"file", "threads"})->UseRealTime()
+BENCHMARK(BM_Voxfuse_LazRecords)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Peer_LazRecords)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Voxfuse_ReadLaz)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Peer_ReadLaz)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
 
 const char* kDepthPng = "sevenscenes_tsdf_fusion/frames/frame-000000.depth.png";
 

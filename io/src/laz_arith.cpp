@@ -61,44 +61,6 @@ void LazSymbolModel::Update() {
   symbols_until_update = update_cycle;
 }
 
-std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
-  std::uint32_t sym, x, y = length_;
-  if (m.table_size != 0) {
-    // The table brackets the symbol; a short binary search finishes.
-    const std::uint32_t dv = value_ / (length_ >>= kSymLengthShift);
-    const std::uint32_t t = dv >> m.table_shift;
-    sym = m.decoder_table[t];
-    std::uint32_t n = m.decoder_table[t + 1] + 1;
-    while (n > sym + 1) {
-      const std::uint32_t k = (sym + n) >> 1;
-      if (m.distribution[k] > dv) n = k;
-      else sym = k;
-    }
-    x = m.distribution[sym] * length_;
-    if (sym != m.last_symbol) y = m.distribution[sym + 1] * length_;
-  } else {
-    x = sym = 0;
-    length_ >>= kSymLengthShift;
-    std::uint32_t n = m.symbols, k = n >> 1;
-    do {
-      const std::uint32_t z = length_ * m.distribution[k];
-      if (z > value_) {
-        n = k;
-        y = z;
-      } else {
-        sym = k;
-        x = z;
-      }
-    } while ((k = (sym + n) >> 1) != sym);
-  }
-  value_ -= x;
-  length_ = y - x;
-  if (length_ < kMinLength) Renormalise();
-  ++m.symbol_count[sym];
-  if (--m.symbols_until_update == 0) m.Update();
-  return sym;
-}
-
 LazIntegerDecoder::LazIntegerDecoder(std::uint32_t bits, std::uint32_t contexts, std::uint32_t bits_high)
     : bits_(bits), contexts_(contexts), bits_high_(bits_high) {
   if (bits_ != 0 && bits_ < 32) {
@@ -114,43 +76,12 @@ LazIntegerDecoder::LazIntegerDecoder(std::uint32_t bits, std::uint32_t contexts,
 }
 
 void LazIntegerDecoder::Reset() {
-  m_bits_.assign(contexts_, LazSymbolModel(corr_bits_ + 1));
+  m_bits_.clear();
+  m_bits_.resize(contexts_);
   m_corrector0_ = LazBitModel{};
   m_corrector_.clear();
-  m_corrector_.reserve(corr_bits_);
-  for (std::uint32_t i = 1; i <= corr_bits_; ++i)
-    m_corrector_.emplace_back(i <= bits_high_ ? 1u << i : 1u << bits_high_);
+  m_corrector_.resize(corr_bits_);
   k_ = 0;
-}
-
-std::int32_t LazIntegerDecoder::ReadCorrector(LazDecoder& dec, LazSymbolModel& bits_model) {
-  k_ = dec.DecodeSymbol(bits_model);
-  if (k_ == 0) return static_cast<std::int32_t>(dec.DecodeBit(m_corrector0_));
-  if (k_ >= 32) return corr_min_;
-  std::uint32_t c;
-  if (k_ <= bits_high_) {
-    c = dec.DecodeSymbol(m_corrector_[k_ - 1]);
-  } else {
-    // The high bits are modelled, the low k - bits_high bits are near uniform and sent raw.
-    const std::uint32_t low_bits = k_ - bits_high_;
-    c = dec.DecodeSymbol(m_corrector_[k_ - 1]);
-    c = (c << low_bits) | dec.ReadBits(low_bits);
-  }
-  // Class k holds the corrections in [-(2^k - 1), -2^(k-1)] and [2^(k-1) + 1, 2^k].
-  const std::int64_t value = c >= (1u << (k_ - 1)) ? static_cast<std::int64_t>(c) + 1
-                                                     : static_cast<std::int64_t>(c) - ((1ll << k_) - 1);
-  return static_cast<std::int32_t>(value);
-}
-
-std::int32_t LazIntegerDecoder::Decode(LazDecoder& dec, std::int32_t prediction, std::uint32_t context) {
-  // Unsigned sum: the encoder's arithmetic wraps modulo 2^32.
-  auto real = static_cast<std::int32_t>(static_cast<std::uint32_t>(prediction) +
-                                        static_cast<std::uint32_t>(ReadCorrector(dec, m_bits_[context])));
-  if (corr_range_ != 0) {
-    if (real < 0) real += static_cast<std::int32_t>(corr_range_);
-    else if (real >= static_cast<std::int32_t>(corr_range_)) real -= static_cast<std::int32_t>(corr_range_);
-  }
-  return real;
 }
 
 void LazMedian5::Add(std::int32_t v) {

@@ -126,9 +126,19 @@ class LazIntegerDecoder {
   std::uint32_t corr_bits_ = 0, corr_range_ = 0;
   std::int32_t corr_min_ = 0;
   std::uint32_t k_ = 0;
-  std::vector<LazSymbolModel> m_bits_;
+  // Models are created on first use: a model's state depends only on its own history, so this equals LAZ's
+  // creating them all up front, and spares building ~50 unused models per chunk.
+  LazSymbolModel& BitsModel(std::uint32_t context) {
+    if (!m_bits_[context]) m_bits_[context] = std::make_unique<LazSymbolModel>(corr_bits_ + 1);
+    return *m_bits_[context];
+  }
+  LazSymbolModel& CorrectorModel(std::uint32_t k) {
+    if (!m_corrector_[k - 1]) m_corrector_[k - 1] = std::make_unique<LazSymbolModel>(1u << (k <= bits_high_ ? k : bits_high_));
+    return *m_corrector_[k - 1];
+  }
+  std::vector<std::unique_ptr<LazSymbolModel>> m_bits_;
   LazBitModel m_corrector0_;
-  std::vector<LazSymbolModel> m_corrector_;  ///< index k-1 for k = 1..corr_bits
+  std::vector<std::unique_ptr<LazSymbolModel>> m_corrector_;  ///< index k-1 for k = 1..corr_bits
 };
 
 /// Per-context symbol models created on first use, as LAZ creates them (a fresh model's state is part of the
@@ -156,6 +166,75 @@ class LazMedian5 {
   std::int32_t v_[5] = {0, 0, 0, 0, 0};
   bool high_ = true;
 };
+
+// The hot paths, inline so the item decoders' calls compile to straight-line code.
+inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
+  std::uint32_t sym, x, y = length_;
+  if (m.table_size != 0) {
+    // The table brackets the symbol; a short binary search finishes.
+    const std::uint32_t dv = value_ / (length_ >>= 15);
+    const std::uint32_t t = dv >> m.table_shift;
+    sym = m.decoder_table[t];
+    std::uint32_t n = m.decoder_table[t + 1] + 1;
+    while (n > sym + 1) {
+      const std::uint32_t k = (sym + n) >> 1;
+      if (m.distribution[k] > dv) n = k;
+      else sym = k;
+    }
+    x = m.distribution[sym] * length_;
+    if (sym != m.last_symbol) y = m.distribution[sym + 1] * length_;
+  } else {
+    x = sym = 0;
+    length_ >>= 15;
+    std::uint32_t n = m.symbols, k = n >> 1;
+    do {
+      const std::uint32_t z = length_ * m.distribution[k];
+      if (z > value_) {
+        n = k;
+        y = z;
+      } else {
+        sym = k;
+        x = z;
+      }
+    } while ((k = (sym + n) >> 1) != sym);
+  }
+  value_ -= x;
+  length_ = y - x;
+  if (length_ < kMinLength) Renormalise();
+  ++m.symbol_count[sym];
+  if (--m.symbols_until_update == 0) m.Update();
+  return sym;
+}
+
+inline std::int32_t LazIntegerDecoder::ReadCorrector(LazDecoder& dec, LazSymbolModel& bits_model) {
+  k_ = dec.DecodeSymbol(bits_model);
+  if (k_ == 0) return static_cast<std::int32_t>(dec.DecodeBit(m_corrector0_));
+  if (k_ >= 32) return corr_min_;
+  std::uint32_t c;
+  if (k_ <= bits_high_) {
+    c = dec.DecodeSymbol(CorrectorModel(k_));
+  } else {
+    // The high bits are modelled, the low k - bits_high bits are near uniform and sent raw.
+    const std::uint32_t low_bits = k_ - bits_high_;
+    c = dec.DecodeSymbol(CorrectorModel(k_));
+    c = (c << low_bits) | dec.ReadBits(low_bits);
+  }
+  // Class k holds the corrections in [-(2^k - 1), -2^(k-1)] and [2^(k-1) + 1, 2^k].
+  const std::int64_t value = c >= (1u << (k_ - 1)) ? static_cast<std::int64_t>(c) + 1
+                                                     : static_cast<std::int64_t>(c) - ((1ll << k_) - 1);
+  return static_cast<std::int32_t>(value);
+}
+
+inline std::int32_t LazIntegerDecoder::Decode(LazDecoder& dec, std::int32_t prediction, std::uint32_t context) {
+  // Unsigned sum: the encoder's arithmetic wraps modulo 2^32.
+  auto real = static_cast<std::int32_t>(static_cast<std::uint32_t>(prediction) +
+                                        static_cast<std::uint32_t>(ReadCorrector(dec, BitsModel(context))));
+  if (corr_range_ != 0) {
+    if (real < 0) real += static_cast<std::int32_t>(corr_range_);
+    else if (real >= static_cast<std::int32_t>(corr_range_)) real -= static_cast<std::int32_t>(corr_range_);
+  }
+  return real;
+}
 
 /// Wraps a byte sum into 0..255 (the LAZ "fold").
 inline std::uint8_t U8Fold(int n) { return static_cast<std::uint8_t>(n < 0 ? n + 256 : n > 255 ? n - 256 : n); }

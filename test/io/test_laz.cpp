@@ -2,6 +2,7 @@
 // corrupt LAZ files that must fail with an error naming the file.
 #include <voxfuse/io/las.hpp>
 #include <voxfuse/io/laz.hpp>
+#include <voxfuse/io/point_cloud_io.hpp>
 
 #include "io_test_util.hpp"
 #include "test_data.hpp"
@@ -100,6 +101,18 @@ TEST(Laz, ReadLasDecodesLaz) {
     EXPECT_EQ(a.header.has_wkt, b.header.has_wkt);
     EXPECT_EQ(a.header.has_geotiff_keys, b.header.has_geotiff_keys);
   }
+}
+
+// The library's cloud reader (used by register and detect) takes .laz like .las: world coordinates in double.
+TEST(Laz, PointCloudReaderTakesLaz) {
+  VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.laz");
+  const PointCloud las = ReadPointCloud(test::DataPath("laz_las_pairs/simple.las"));
+  const PointCloud laz = ReadPointCloud(test::DataPath("laz_las_pairs/simple.laz"));
+  ASSERT_EQ(laz.size(), 1065u);
+  EXPECT_EQ(laz.points, las.points);
+  EXPECT_EQ(laz.colors, las.colors);
+  // simple.las's first record: X 63701224 at scale 0.01, offset 0 (laspy's test data).
+  EXPECT_DOUBLE_EQ(laz.points[0].x(), 637012.24);
 }
 
 // Byte position of the LASzip VLR's payload (after its 54-byte header), found by its user id.

@@ -25,7 +25,7 @@ struct PointCloudRead {
   PointCloudFileInfo info;
 };
 
-/// Reads by extension: .pcd -> ReadPcd, .ply -> ReadPly, .bin -> KITTI scan (io/kitti.hpp).
+/// Reads by extension: .pcd -> ReadPcd, .ply -> ReadPly, .bin -> KITTI scan (io/kitti.hpp), .las / .laz -> ReadLas.
 /// @throw voxfuse::Error naming the file for an unknown extension or any problem the readers report.
 PointCloud ReadPointCloud(const std::filesystem::path& file);
 PointCloudRead ReadPointCloudWithInfo(const std::filesystem::path& file);
