@@ -5,6 +5,7 @@
 #include <voxfuse/io/point_cloud_io.hpp>
 
 #include "io_test_util.hpp"
+#include "laz_test_files.hpp"
 #include "test_data.hpp"
 
 #include <gtest/gtest.h>
@@ -81,6 +82,45 @@ TEST(Laz, LayeredFormat6EqualsTwin) {
   EXPECT_EQ(reader.header().point_count, 1000u);
   ExpectTwins("1_4_w_evlr", kFormat6, 1);
   ExpectTwins("1_4_w_evlr", kFormat6, 2);
+}
+
+// Several chunks, fixed and variable sizes, decoded in parallel batches: every chunk lands in file order.
+TEST(Laz, MultiChunkFilesDecodeInOrder) {
+  VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.laz");
+  const auto dir = test::ScratchDir("laz_multi");
+  for (const std::string name : {"simple", "1_4_w_evlr"}) {
+    const std::string laz = test::ReadBytes(test::DataPath("laz_las_pairs/" + name + ".laz"));
+    const std::string las = test::ReadBytes(test::DataPath("laz_las_pairs/" + name + ".las"));
+    const LasCloud twin = ReadLas(test::DataPath("laz_las_pairs/" + name + ".las"));
+    std::uint32_t point_offset;
+    std::memcpy(&point_offset, las.data() + 96, 4);
+    const size_t record = static_cast<size_t>(twin.header.record_length);
+    const std::string one = las.substr(point_offset, twin.size() * record);
+    for (const bool variable : {false, true}) {
+      const auto file = dir / (name + (variable ? "_variable.laz" : "_fixed.laz"));
+      test::WriteBytes(file, test::RepeatLazChunk(laz, 5, variable));
+      for (const int threads : {1, 2}) {
+        LazReadConfig config;
+        config.num_threads = threads;
+        config.chunks_per_batch = 3;  // batches of 3 and 2 chunks
+        LazReader reader(file, config);
+        EXPECT_EQ(reader.chunk_count(), 5u);
+        std::string records, batch;
+        int batches = 0;
+        while (reader.Next(batch)) {
+          records += batch;
+          ++batches;
+        }
+        EXPECT_EQ(batches, 2);
+        ASSERT_EQ(records.size(), 5 * one.size()) << file;
+        for (int c = 0; c < 5; ++c)
+          EXPECT_TRUE(records.compare(c * one.size(), one.size(), one) == 0) << file << " chunk " << c;
+      }
+      const LasCloud cloud = ReadLas(file);
+      ASSERT_EQ(cloud.size(), 5 * twin.size());
+      EXPECT_EQ(cloud.points[4 * twin.size() + 7], twin.points[7]);
+    }
+  }
 }
 
 // ReadLas takes .laz like .las: the same cloud, header and georeferencing.
