@@ -5,9 +5,11 @@
 // (organised) - each side does its library's natural job. Counter "points" is what each reader delivered.
 // LAZ decoding (issue 18): points/s of LazReader against reading the uncompressed twin, on the LAZ/LAS pairs of
 // laz_las_pairs (1065 points format 3 pointwise, 1000 points format 6 layered; one chunk each). The files are
-// tiny, so each iteration decodes 64 copies, spread over the threads as independent chunks would be.
+// tiny single chunks, so the bench repeats each chunk 48 times into one file (test/io/laz_test_files.hpp) that
+// LazReader decodes chunk-parallel, against the twin's records repeated likewise.
 // Also: 16-bit depth PNG read (voxfuse ReadDepthPng = OpenCV decode + conversion to metres) vs bare cv::imread.
 #include "bench_data.hpp"
+#include "../../test/io/laz_test_files.hpp"
 
 #include <voxfuse/io/image_io.hpp>
 #include <voxfuse/io/las.hpp>
@@ -20,6 +22,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_cloud.h>
@@ -67,59 +70,103 @@ BENCHMARK(BM_Voxfuse_ReadCloud)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_Pcl_ReadCloud)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 const char* kLazPairs[] = {"laz_las_pairs/simple", "laz_las_pairs/1_4_w_evlr"};
-constexpr int kCopies = 64;
+constexpr int kCopies = 48;
 
-// Decodes kCopies copies of the file on `threads` threads; `read` returns the points it delivered.
-template <typename Read>
-void DecodeCopies(benchmark::State& state, const std::string& extension, Read read) {
-  const std::string relative = std::string(kLazPairs[state.range(0)]) + extension;
-  if (!bench::HaveData(relative)) return state.SkipWithError("dataset missing");
-  const auto path = bench::DataPath(relative);
-  const int threads = static_cast<int>(state.range(1));
-  size_t points = 0;
-  for (auto _ : state) {
-    size_t total = 0;
-#pragma omp parallel for num_threads(threads) reduction(+ : total) schedule(dynamic, 1)
-    for (int c = 0; c < kCopies; ++c) total += read(path);
-    points = total;
+// The pair as 48-chunk files (the LAZ chunk repeated, chunk table re-encoded; the LAS records repeated), built
+// once in the temp folder. Returns {laz, las}; empty when the data is missing.
+std::pair<std::filesystem::path, std::filesystem::path> MultiChunkPair(int index) {
+  static std::map<int, std::pair<std::filesystem::path, std::filesystem::path>> built;
+  if (built.count(index)) return built[index];
+  const std::string relative = kLazPairs[index];
+  if (!bench::HaveData(relative + ".laz")) return {};
+  const auto dir = std::filesystem::temp_directory_path() / "voxfuse_bench_laz";
+  std::filesystem::create_directories(dir);
+  auto read = [](const std::filesystem::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string laz = read(bench::DataPath(relative + ".laz"));
+  const std::string las = read(bench::DataPath(relative + ".las"));
+  const auto laz_out = dir / (std::to_string(index) + ".laz");
+  const auto las_out = dir / (std::to_string(index) + ".las");
+  std::ofstream(laz_out, std::ios::binary) << test::RepeatLazChunk(laz, kCopies, false);
+  // LAS: header and VLRs, the records repeated, the point count scaled (EVLRs dropped as in the LAZ).
+  std::uint32_t offset, legacy;
+  std::uint16_t record;
+  std::memcpy(&offset, las.data() + 96, 4);
+  std::memcpy(&record, las.data() + 105, 2);
+  std::memcpy(&legacy, las.data() + 107, 4);
+  std::uint64_t count = legacy;
+  if (las[25] >= 4 && legacy == 0) std::memcpy(&count, las.data() + 247, 8);
+  std::string head = las.substr(0, offset);
+  const std::uint64_t total = count * kCopies;
+  if (legacy != 0) {
+    const auto total32 = static_cast<std::uint32_t>(total);
+    std::memcpy(&head[107], &total32, 4);
   }
+  if (las[25] >= 4) {
+    std::memcpy(&head[247], &total, 8);
+    std::memset(&head[235], 0, 12);
+  }
+  std::ofstream out(las_out, std::ios::binary);
+  out << head;
+  for (int c = 0; c < kCopies; ++c) out << las.substr(offset, count * record);
+  return built[index] = {laz_out, las_out};
+}
+
+void SetRate(benchmark::State& state, size_t points) {
   state.counters["points/s"] =
       benchmark::Counter(static_cast<double>(points) * state.iterations(), benchmark::Counter::kIsRate);
-  state.SetLabel(relative);
+  state.SetLabel(std::string(kLazPairs[state.range(0)]) + " x" + std::to_string(kCopies) + " chunks");
 }
 
-// LAZ -> uncompressed records (the decoder alone).
+// LAZ -> uncompressed records: LazReader decoding the chunks on `threads` threads.
 void BM_Voxfuse_LazRecords(benchmark::State& state) {
-  DecodeCopies(state, ".laz", [](const std::filesystem::path& path) {
-    io::LazReadConfig config;
-    config.num_threads = 1;
-    io::LazReader reader(path, config);
+  const auto files = MultiChunkPair(static_cast<int>(state.range(0)));
+  if (files.first.empty()) return state.SkipWithError("dataset missing");
+  io::LazReadConfig config;
+  config.num_threads = static_cast<int>(state.range(1));
+  size_t points = 0;
+  for (auto _ : state) {
+    io::LazReader reader(files.first, config);
     std::string records;
-    size_t n = 0;
-    while (reader.Next(records)) n += records.size() / static_cast<size_t>(reader.header().record_length);
-    return n;
-  });
+    points = 0;
+    while (reader.Next(records)) points += records.size() / static_cast<size_t>(reader.header().record_length);
+  }
+  SetRate(state, points);
 }
-// The twin's records read from the LAS file (what the decoder replaces).
+// The same records read from the uncompressed twin (what the decoder replaces).
 void BM_Peer_LazRecords(benchmark::State& state) {
-  DecodeCopies(state, ".las", [](const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::string bytes(std::istreambuf_iterator<char>(in), {});
+  const auto files = MultiChunkPair(static_cast<int>(state.range(0)));
+  if (files.first.empty()) return state.SkipWithError("dataset missing");
+  size_t points = 0;
+  for (auto _ : state) {
+    std::ifstream in(files.second, std::ios::binary | std::ios::ate);
+    std::string bytes(static_cast<size_t>(in.tellg()), '\0');
+    in.seekg(0);
+    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     benchmark::DoNotOptimize(bytes.data());
     std::uint32_t offset;
     std::uint16_t record;
     std::memcpy(&offset, bytes.data() + 96, 4);
     std::memcpy(&record, bytes.data() + 105, 2);
-    return (bytes.size() - offset) / record;
-  });
+    points = (bytes.size() - offset) / record;
+  }
+  SetRate(state, points);
 }
-// The whole ReadLas (records -> LasCloud): .laz against .las.
-void BM_Voxfuse_ReadLaz(benchmark::State& state) {
-  DecodeCopies(state, ".laz", [](const std::filesystem::path& path) { return io::ReadLas(path).size(); });
+// The whole ReadLas (records -> LasCloud), .laz against .las; ReadLas decodes on OpenMP's default team.
+void ReadLasRate(benchmark::State& state, bool compressed) {
+  const auto files = MultiChunkPair(static_cast<int>(state.range(0)));
+  if (files.first.empty()) return state.SkipWithError("dataset missing");
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+  size_t points = 0;
+  for (auto _ : state) points = io::ReadLas(compressed ? files.first : files.second).size();
+  omp_set_num_threads(saved);
+  SetRate(state, points);
 }
-void BM_Peer_ReadLaz(benchmark::State& state) {
-  DecodeCopies(state, ".las", [](const std::filesystem::path& path) { return io::ReadLas(path).size(); });
-}
+void BM_Voxfuse_ReadLaz(benchmark::State& state) { ReadLasRate(state, true); }
+void BM_Peer_ReadLaz(benchmark::State& state) { ReadLasRate(state, false); }
 
 #define VOXFUSE_LAZ_ARGS ArgsProduct({{0, 1}, {1, 2}})->ArgNames({"file", "threads"})->UseRealTime()
 BENCHMARK(BM_Voxfuse_LazRecords)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
