@@ -62,7 +62,7 @@ LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count
     }
     at += 54 + length;
   }
-  if (!payload) Fail(file, "bad LAZ: compressed point format but no LASzip VLR (\"laszip encoded\", 22204)");
+  if (!payload) Fail(file, "bad LAZ: LAZ compressed point format but no LASzip VLR (\"laszip encoded\", 22204)");
   if (payload_size < 34) Fail(file, "bad LAZ: LASzip VLR of " + std::to_string(payload_size) + " bytes (< 34)");
   LazVlr vlr;
   vlr.compressor = LoadAt<std::uint16_t>(payload);
