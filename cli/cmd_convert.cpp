@@ -62,10 +62,14 @@ int Run(const std::vector<std::string>& raw) {
   }
   io::CloudWriteConfig write;
   write.float64_coordinates = true;
-  if (out_ext == "ply") io::WritePointCloudPly(out, cloud, write);
-  else if (out_ext == "pcd") io::WritePcd(out, cloud, write);
-  else if (lidar) io::WriteLasRecordsOf(in, out);
-  else io::WriteLas(out, cloud);
+  if (out_ext == "ply")
+    io::WritePointCloudPly(out, cloud, write);
+  else if (out_ext == "pcd")
+    io::WritePcd(out, cloud, write);
+  else if (lidar)
+    io::WriteLasRecordsOf(in, out);
+  else
+    io::WriteLas(out, cloud);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   Eigen::AlignedBox3d box;

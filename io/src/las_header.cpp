@@ -101,8 +101,7 @@ LasLayout ParseLasHeader(const std::string& bytes, std::uint64_t file_size, cons
       h.point_count = count64;
     }
   }
-  if (layout.point_offset < layout.header_size || layout.point_offset > file_size ||
-      layout.point_offset > bytes.size())
+  if (layout.point_offset < layout.header_size || layout.point_offset > file_size || layout.point_offset > bytes.size())
     Fail(file, "bad LAS header: offset to point data " + std::to_string(layout.point_offset) + " outside the file");
   ReadLasGeoreference(bytes, layout.header_size, layout.vlr_count, layout.point_offset, file, h);
   return layout;

@@ -10,11 +10,11 @@
 namespace voxfuse::io::detail {
 
 struct LasLayout {
-  LasHeaderInfo info;          ///< point_format without the compression bits
-  size_t header_size = 0;      ///< bytes of the public header block
-  size_t point_offset = 0;     ///< file offset of the point data
+  LasHeaderInfo info;       ///< point_format without the compression bits
+  size_t header_size = 0;   ///< bytes of the public header block
+  size_t point_offset = 0;  ///< file offset of the point data
   size_t vlr_count = 0;
-  bool compressed = false;     ///< point format byte bit 7 (LAZ)
+  bool compressed = false;  ///< point format byte bit 7 (LAZ)
 };
 
 /// Bytes [0, point offset) of a LAS/LAZ file (header and VLRs): all the readers need before the points.

@@ -45,8 +45,10 @@ void WriteLas(const fs::path& file, const PointCloud& cloud, const LasWriteConfi
   const bool rgb = !cloud.colors.empty();
   if (rgb && cloud.colors.size() != n) Fail(file, "colour count differs from the point count");
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  if (config.offset) offset = *config.offset;
-  else if (n > 0) offset = box.min().array().floor().matrix();
+  if (config.offset)
+    offset = *config.offset;
+  else if (n > 0)
+    offset = box.min().array().floor().matrix();
   const int format = rgb ? 2 : 0;
   const int record = rgb ? 26 : 20;
 
@@ -104,7 +106,8 @@ void WriteLasRecordsOf(const fs::path& input, const fs::path& output) {
   std::uint32_t vlrs = 0;
   for (size_t v = 0, at = layout.header_size; v < layout.vlr_count && at + 54 <= layout.point_offset; ++v) {
     const size_t length = LoadAt<std::uint16_t>(head.data() + at + 20);
-    if (at + 54 + length > layout.point_offset) Fail(input, "bad LAS: VLR " + std::to_string(v) + " runs past the point data");
+    if (at + 54 + length > layout.point_offset)
+      Fail(input, "bad LAS: VLR " + std::to_string(v) + " runs past the point data");
     const bool laszip = std::strncmp(head.data() + at + 2, "laszip encoded", 16) == 0;
     if (!laszip) {
       out_head.append(head, at, 54 + length);
@@ -124,7 +127,8 @@ void WriteLasRecordsOf(const fs::path& input, const fs::path& output) {
     const auto evlr_start = LoadAt<std::uint64_t>(head.data() + 235);
     const auto evlr_count = LoadAt<std::uint32_t>(head.data() + 243);
     if (evlr_count > 0) {
-      if (evlr_start < layout.point_offset || evlr_start > file_size) Fail(input, "bad LAS: EVLR offset outside the file");
+      if (evlr_start < layout.point_offset || evlr_start > file_size)
+        Fail(input, "bad LAS: EVLR offset outside the file");
       std::ifstream in(input, std::ios::binary);
       evlrs.resize(static_cast<size_t>(file_size - evlr_start));
       in.seekg(static_cast<std::streamoff>(evlr_start));

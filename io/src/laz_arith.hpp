@@ -133,7 +133,8 @@ class LazIntegerDecoder {
     return *m_bits_[context];
   }
   LazSymbolModel& CorrectorModel(std::uint32_t k) {
-    if (!m_corrector_[k - 1]) m_corrector_[k - 1] = std::make_unique<LazSymbolModel>(1u << (k <= bits_high_ ? k : bits_high_));
+    if (!m_corrector_[k - 1])
+      m_corrector_[k - 1] = std::make_unique<LazSymbolModel>(1u << (k <= bits_high_ ? k : bits_high_));
     return *m_corrector_[k - 1];
   }
   std::vector<std::unique_ptr<LazSymbolModel>> m_bits_;
@@ -178,8 +179,10 @@ inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
     std::uint32_t n = m.decoder_table[t + 1] + 1;
     while (n > sym + 1) {
       const std::uint32_t k = (sym + n) >> 1;
-      if (m.distribution[k] > dv) n = k;
-      else sym = k;
+      if (m.distribution[k] > dv)
+        n = k;
+      else
+        sym = k;
     }
     x = m.distribution[sym] * length_;
     if (sym != m.last_symbol) y = m.distribution[sym + 1] * length_;
@@ -220,8 +223,8 @@ inline std::int32_t LazIntegerDecoder::ReadCorrector(LazDecoder& dec, LazSymbolM
     c = (c << low_bits) | dec.ReadBits(low_bits);
   }
   // Class k holds the corrections in [-(2^k - 1), -2^(k-1)] and [2^(k-1) + 1, 2^k].
-  const std::int64_t value = c >= (1u << (k_ - 1)) ? static_cast<std::int64_t>(c) + 1
-                                                     : static_cast<std::int64_t>(c) - ((1ll << k_) - 1);
+  const std::int64_t value =
+      c >= (1u << (k_ - 1)) ? static_cast<std::int64_t>(c) + 1 : static_cast<std::int64_t>(c) - ((1ll << k_) - 1);
   return static_cast<std::int32_t>(value);
 }
 
@@ -230,10 +233,18 @@ inline std::int32_t LazIntegerDecoder::Decode(LazDecoder& dec, std::int32_t pred
   auto real = static_cast<std::int32_t>(static_cast<std::uint32_t>(prediction) +
                                         static_cast<std::uint32_t>(ReadCorrector(dec, BitsModel(context))));
   if (corr_range_ != 0) {
-    if (real < 0) real += static_cast<std::int32_t>(corr_range_);
-    else if (real >= static_cast<std::int32_t>(corr_range_)) real -= static_cast<std::int32_t>(corr_range_);
+    if (real < 0)
+      real += static_cast<std::int32_t>(corr_range_);
+    else if (real >= static_cast<std::int32_t>(corr_range_))
+      real -= static_cast<std::int32_t>(corr_range_);
   }
   return real;
+}
+
+/// Adds a GPS time difference to the time's bits modulo 2^64, as the encoder's integer arithmetic does.
+inline void AddWrapping(std::int64_t& time_bits, std::int32_t diff) {
+  time_bits = static_cast<std::int64_t>(static_cast<std::uint64_t>(time_bits) +
+                                        static_cast<std::uint64_t>(static_cast<std::int64_t>(diff)));
 }
 
 /// Wraps a byte sum into 0..255 (the LAZ "fold").

@@ -15,8 +15,8 @@ std::vector<LazChunkEntry> DecodeChunkTable(const LazVlr& vlr, LazBytes table, s
   if (version != 0) throw LazCorrupt{"chunk table version " + std::to_string(version) + " (expected 0)"};
   // Each chunk holds at least one point, so a count above the points is corrupt (and would exhaust memory).
   if (chunk_count > point_count)
-    throw LazCorrupt{"chunk table lists " + std::to_string(chunk_count) + " chunks for " +
-                     std::to_string(point_count) + " points"};
+    throw LazCorrupt{"chunk table lists " + std::to_string(chunk_count) + " chunks for " + std::to_string(point_count) +
+                     " points"};
   std::vector<LazChunkEntry> chunks(chunk_count);
   if (chunk_count == 0) return chunks;
 
@@ -40,13 +40,12 @@ std::vector<LazChunkEntry> DecodeChunkTable(const LazVlr& vlr, LazBytes table, s
     if (!variable) chunk.point_count = i + 1 < chunks.size() ? vlr.chunk_size : point_count - first;
     if (chunk.point_count == 0 || first + chunk.point_count > point_count ||
         (!variable && chunk.point_count > vlr.chunk_size))
-      throw LazCorrupt{"chunk table point counts do not fit the header's " + std::to_string(point_count) +
-                       " points"};
+      throw LazCorrupt{"chunk table point counts do not fit the header's " + std::to_string(point_count) + " points"};
     // Even a chunk of identical points costs about 0.008 bits per point (the adaptive models' most likely
     // symbols never reach probability 1), so more than 4096 points per byte is corrupt, not compressible.
     if (chunk.point_count > 4096 * (chunk.bytes + 16))
-      throw LazCorrupt{"chunk " + std::to_string(i) + " claims " + std::to_string(chunk.point_count) +
-                       " points in " + std::to_string(chunk.bytes) + " bytes"};
+      throw LazCorrupt{"chunk " + std::to_string(i) + " claims " + std::to_string(chunk.point_count) + " points in " +
+                       std::to_string(chunk.bytes) + " bytes"};
     chunk.offset = offset;
     chunk.first_point = first;
     offset += chunk.bytes;

@@ -83,10 +83,10 @@ class Rgb14 final : public LazLayeredItem {
       if (nir_changed_) {
         const std::uint16_t prev = (*last)[3];
         const std::uint32_t sym = nir_dec_.DecodeSymbol(s->m_nir_used);
-        item[3] = (sym & 1) ? U8Fold(static_cast<int>(nir_dec_.DecodeSymbol(s->m_nir[0])) + (prev & 0xFF))
-                            : prev & 0xFF;
-        item[3] |= (sym & 2) ? U8Fold(static_cast<int>(nir_dec_.DecodeSymbol(s->m_nir[1])) + (prev >> 8)) << 8
-                             : prev & 0xFF00;
+        item[3] =
+            (sym & 1) ? U8Fold(static_cast<int>(nir_dec_.DecodeSymbol(s->m_nir[0])) + (prev & 0xFF)) : prev & 0xFF;
+        item[3] |=
+            (sym & 2) ? U8Fold(static_cast<int>(nir_dec_.DecodeSymbol(s->m_nir[1])) + (prev >> 8)) << 8 : prev & 0xFF00;
         (*last)[3] = item[3];
       } else {
         item[3] = (*last)[3];
@@ -188,11 +188,20 @@ void DecodeLayeredChunk(const LazVlr& vlr, LazBytes bytes, size_t count, unsigne
   size_t at = 0;
   for (const LazItem& item : vlr.items) {
     switch (static_cast<LazItemType>(item.type)) {
-      case LazItemType::kPoint14: items.push_back(MakeLazPoint14()); break;
-      case LazItemType::kRgb14: items.push_back(MakeLazRgb14(false)); break;
-      case LazItemType::kRgbNir14: items.push_back(MakeLazRgb14(true)); break;
-      case LazItemType::kByte14: items.push_back(MakeLazByte14(item.size)); break;
-      default: throw LazCorrupt{"item " + LazItemName(item) + " in a layered chunk"};
+      case LazItemType::kPoint14:
+        items.push_back(MakeLazPoint14());
+        break;
+      case LazItemType::kRgb14:
+        items.push_back(MakeLazRgb14(false));
+        break;
+      case LazItemType::kRgbNir14:
+        items.push_back(MakeLazRgb14(true));
+        break;
+      case LazItemType::kByte14:
+        items.push_back(MakeLazByte14(item.size));
+        break;
+      default:
+        throw LazCorrupt{"item " + LazItemName(item) + " in a layered chunk"};
     }
     offsets.push_back(at);
     at += item.size;

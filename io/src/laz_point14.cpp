@@ -87,9 +87,8 @@ struct Context {
   std::uint16_t last_intensity[8];
   std::int32_t last_z[8];
   LazMedian5 median_x[12], median_y[12];
-  LazSymbolModel m_changed[8] = {LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128),
-                                 LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128),
-                                 LazSymbolModel(128), LazSymbolModel(128)};
+  LazSymbolModel m_changed[8] = {LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128),
+                                 LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128), LazSymbolModel(128)};
   LazSymbolModel m_scanner_channel{3}, m_return_number_gps_same{13};
   LazLazyModels m_number_of_returns{16, 16}, m_return_number{16, 16};
   LazIntegerDecoder ic_dx{32, 2}, ic_dy{32, 22}, ic_z{32, 20};
@@ -152,9 +151,14 @@ class Point14Decoder final : public LazLayeredItem {
     if (changed & (1u << 2)) p.number_of_returns = xy.DecodeSymbol(c->m_number_of_returns[last_n]);
     const std::uint32_t n = p.number_of_returns;
     switch (changed & 3u) {
-      case 0: break;
-      case 1: p.return_number = (last_r + 1) % 16; break;
-      case 2: p.return_number = (last_r + 15) % 16; break;
+      case 0:
+        break;
+      case 1:
+        p.return_number = (last_r + 1) % 16;
+        break;
+      case 2:
+        p.return_number = (last_r + 15) % 16;
+        break;
       default:
         if (gps_changed) {
           p.return_number = xy.DecodeSymbol(c->m_return_number[last_r]);
@@ -173,8 +177,7 @@ class Point14Decoder final : public LazLayeredItem {
     p.x = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.x) + static_cast<std::uint32_t>(dx));
     c->median_x[slot].Add(dx);
     std::uint32_t k_bits = c->ic_dx.k();
-    const std::int32_t dy =
-        c->ic_dy.Decode(xy, c->median_y[slot].Get(), (n == 1) + (k_bits < 20 ? k_bits & ~1u : 20));
+    const std::int32_t dy = c->ic_dy.Decode(xy, c->median_y[slot].Get(), (n == 1) + (k_bits < 20 ? k_bits & ~1u : 20));
     p.y = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.y) + static_cast<std::uint32_t>(dy));
     c->median_y[slot].Add(dy);
 
@@ -196,7 +199,8 @@ class Point14Decoder final : public LazLayeredItem {
     }
     if (changed_[kIntensity]) {
       const std::uint32_t slot_i = (cpr << 1) | gps_changed;
-      p.intensity = static_cast<std::uint16_t>(c->ic_intensity.Decode(dec_[kIntensity], c->last_intensity[slot_i], cpr));
+      p.intensity =
+          static_cast<std::uint16_t>(c->ic_intensity.Decode(dec_[kIntensity], c->last_intensity[slot_i], cpr));
       c->last_intensity[slot_i] = p.intensity;
     }
     if (changed_[kScanAngle] && scan_angle_changed)
@@ -222,7 +226,7 @@ class Point14Decoder final : public LazLayeredItem {
         const std::uint32_t multi = dec.DecodeSymbol(c.m_gps_0diff);
         if (multi == 0) {  // a difference that fits 32 bits
           c.last_gps_diff[last] = c.ic_gps.Decode(dec, 0, 0);
-          c.last_gps[last] += c.last_gps_diff[last];
+          AddWrapping(c.last_gps[last], c.last_gps_diff[last]);
           c.extreme[last] = 0;
         } else if (multi == 1) {
           ReadFullGps(c);
@@ -233,10 +237,10 @@ class Point14Decoder final : public LazLayeredItem {
       } else {
         const int multi = static_cast<int>(dec.DecodeSymbol(c.m_gps_multi));
         if (multi == 1) {
-          c.last_gps[last] += c.ic_gps.Decode(dec, c.last_gps_diff[last], 1);
+          AddWrapping(c.last_gps[last], c.ic_gps.Decode(dec, c.last_gps_diff[last], 1));
           c.extreme[last] = 0;
         } else if (multi < kMultiCodeFull) {
-          c.last_gps[last] += MultipleDiff(c, multi);
+          AddWrapping(c.last_gps[last], MultipleDiff(c, multi));
         } else if (multi == kMultiCodeFull) {
           ReadFullGps(c);
         } else {

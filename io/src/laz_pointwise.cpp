@@ -8,10 +8,10 @@ namespace voxfuse::io::detail {
 namespace {
 
 // Return-map and return-level contexts of POINT10, indexed [number of returns][return number] (3-bit fields).
-constexpr std::uint8_t kReturnMap[8][8] = {
-    {15, 14, 13, 12, 11, 10, 9, 8}, {14, 0, 1, 3, 6, 10, 10, 9},     {13, 1, 2, 4, 7, 11, 11, 10},
-    {12, 3, 4, 5, 8, 12, 12, 11},   {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
-    {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
+constexpr std::uint8_t kReturnMap[8][8] = {{15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
+                                           {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
+                                           {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
+                                           {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
 constexpr std::uint8_t kReturnLevel[8][8] = {
     {0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 1, 2, 3, 4, 5, 6}, {2, 1, 0, 1, 2, 3, 4, 5}, {3, 2, 1, 0, 1, 2, 3, 4},
     {4, 3, 2, 1, 0, 1, 2, 3}, {5, 4, 3, 2, 1, 0, 1, 2}, {6, 5, 4, 3, 2, 1, 0, 1}, {7, 6, 5, 4, 3, 2, 1, 0}};
@@ -37,7 +37,10 @@ class ItemDecoder {
 // POINT10 v2: x y z (int32), intensity, return byte, classification, scan angle rank, user data, point source.
 class Point10 final : public ItemDecoder {
  public:
-  explicit Point10(const unsigned char* first) { std::memcpy(last_, first, 20); Put<std::uint16_t>(last_ + 12, 0); }
+  explicit Point10(const unsigned char* first) {
+    std::memcpy(last_, first, 20);
+    Put<std::uint16_t>(last_ + 12, 0);
+  }
 
   void Read(LazDecoder& dec, unsigned char* out) override {
     const std::uint32_t changed = dec.DecodeSymbol(m_changed_);
@@ -60,7 +63,8 @@ class Point10 final : public ItemDecoder {
       }
       if (changed & 2) last_[17] = static_cast<unsigned char>(dec.DecodeSymbol(m_user_data_[last_[17]]));
       if (changed & 1)
-        Put<std::uint16_t>(last_ + 18, static_cast<std::uint16_t>(ic_source_.Decode(dec, Get<std::uint16_t>(last_ + 18))));
+        Put<std::uint16_t>(last_ + 18,
+                           static_cast<std::uint16_t>(ic_source_.Decode(dec, Get<std::uint16_t>(last_ + 18))));
     } else {
       r = last_[14] & 7u;
       n = (last_[14] >> 3) & 7u;
@@ -114,7 +118,7 @@ class GpsTime11 final : public ItemDecoder {
         const std::uint32_t multi = dec.DecodeSymbol(m_0diff_);
         if (multi == 1) {
           last_diff_[last_] = ic_.Decode(dec, 0, 0);
-          last_time_[last_] += last_diff_[last_];
+          AddWrapping(last_time_[last_], last_diff_[last_]);
           extreme_[last_] = 0;
         } else if (multi == 2) {
           ReadFull(dec);
@@ -125,10 +129,10 @@ class GpsTime11 final : public ItemDecoder {
       } else {
         const int multi = static_cast<int>(dec.DecodeSymbol(m_multi_));
         if (multi == 1) {
-          last_time_[last_] += ic_.Decode(dec, last_diff_[last_], 1);
+          AddWrapping(last_time_[last_], ic_.Decode(dec, last_diff_[last_], 1));
           extreme_[last_] = 0;
         } else if (multi < kMultiUnchanged) {
-          last_time_[last_] += MultipleDiff(dec, multi);
+          AddWrapping(last_time_[last_], MultipleDiff(dec, multi));
         } else if (multi == kMultiCodeFull) {
           ReadFull(dec);
         } else if (multi > kMultiCodeFull) {
@@ -203,8 +207,8 @@ class Rgb12 final : public ItemDecoder {
     auto lo = [](std::uint16_t v) { return static_cast<int>(v & 0xFF); };
     auto hi = [](std::uint16_t v) { return static_cast<int>(v >> 8); };
     item[0] = (sym & 1) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[0])) + lo(last_[0])) : lo(last_[0]);
-    item[0] |= (sym & 2) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[1])) + hi(last_[0])) << 8
-                         : last_[0] & 0xFF00;
+    item[0] |=
+        (sym & 2) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[1])) + hi(last_[0])) << 8 : last_[0] & 0xFF00;
     if (sym & 64) {
       int diff = lo(item[0]) - lo(last_[0]);
       item[1] = (sym & 4) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[2])) + U8Clamp(diff + lo(last_[1])))
@@ -216,8 +220,7 @@ class Rgb12 final : public ItemDecoder {
         item[2] = lo(last_[2]);
       }
       diff = hi(item[0]) - hi(last_[0]);
-      item[1] |= (sym & 8) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[3])) + U8Clamp(diff + hi(last_[1])))
-                                 << 8
+      item[1] |= (sym & 8) ? U8Fold(static_cast<int>(dec.DecodeSymbol(m_diff_[3])) + U8Clamp(diff + hi(last_[1]))) << 8
                            : last_[1] & 0xFF00;
       if (sym & 32) {
         diff = (diff + (hi(item[1]) - hi(last_[1]))) / 2;
@@ -271,11 +274,20 @@ void DecodePointwiseChunk(const LazVlr& vlr, LazBytes bytes, size_t count, unsig
   for (const LazItem& item : vlr.items) {
     const unsigned char* first = out + at;
     switch (static_cast<LazItemType>(item.type)) {
-      case LazItemType::kPoint10: decoders.push_back(std::make_unique<Point10>(first)); break;
-      case LazItemType::kGpsTime11: decoders.push_back(std::make_unique<GpsTime11>(first)); break;
-      case LazItemType::kRgb12: decoders.push_back(std::make_unique<Rgb12>(first)); break;
-      case LazItemType::kByte: decoders.push_back(std::make_unique<Bytes>(first, item.size)); break;
-      default: throw LazCorrupt{"item " + LazItemName(item) + " in a pointwise chunk"};
+      case LazItemType::kPoint10:
+        decoders.push_back(std::make_unique<Point10>(first));
+        break;
+      case LazItemType::kGpsTime11:
+        decoders.push_back(std::make_unique<GpsTime11>(first));
+        break;
+      case LazItemType::kRgb12:
+        decoders.push_back(std::make_unique<Rgb12>(first));
+        break;
+      case LazItemType::kByte:
+        decoders.push_back(std::make_unique<Bytes>(first, item.size));
+        break;
+      default:
+        throw LazCorrupt{"item " + LazItemName(item) + " in a pointwise chunk"};
     }
     offsets.push_back(at);
     at += item.size;

@@ -37,8 +37,10 @@ struct LazReader::Impl {
     // The point data starts with the chunk table's offset; -1 means the writer could not seek back and stored
     // the offset in the file's last 8 bytes instead.
     if (layout.point_offset + 8 > file_size) Fail(file, "truncated LAZ: no chunk table offset after the header");
-    std::int64_t table_offset = detail::LoadAt<std::int64_t>(ReadAt(layout.point_offset, 8, "chunk table offset").data());
-    if (table_offset == -1) table_offset = detail::LoadAt<std::int64_t>(ReadAt(file_size - 8, 8, "chunk table offset").data());
+    std::int64_t table_offset =
+        detail::LoadAt<std::int64_t>(ReadAt(layout.point_offset, 8, "chunk table offset").data());
+    if (table_offset == -1)
+      table_offset = detail::LoadAt<std::int64_t>(ReadAt(file_size - 8, 8, "chunk table offset").data());
     const std::uint64_t first_chunk = layout.point_offset + 8;
     if (table_offset < static_cast<std::int64_t>(first_chunk) ||
         static_cast<std::uint64_t>(table_offset) + 8 > file_size)
@@ -74,8 +76,8 @@ LazReader::LazReader(const fs::path& file, const LazReadConfig& config) : impl_(
   const detail::LasLayout layout = detail::ParseLasHeader(head, file_size, file);
   if (!layout.compressed) Fail(file, "not LAZ: the point format byte has no compression bit");
   d.header = layout.info;
-  d.vlr = detail::ParseLazVlr(head, layout.header_size, layout.vlr_count, layout.point_offset,
-                              d.header.point_format, d.header.record_length, file);
+  d.vlr = detail::ParseLazVlr(head, layout.header_size, layout.vlr_count, layout.point_offset, d.header.point_format,
+                              d.header.record_length, file);
   d.in.open(file, std::ios::binary);
   if (!d.in) Fail(file, "cannot open LAZ file");
   if (d.header.point_count > 0) d.ReadChunkTable(layout, file_size);
@@ -113,8 +115,10 @@ bool LazReader::Next(std::string& records) {
     unsigned char* target = out + (chunk.first_point - first.first_point) * record;
     std::string& error = errors[static_cast<size_t>(c) - begin];
     try {
-      if (d.vlr.layered()) detail::DecodeLayeredChunk(d.vlr, bytes, static_cast<size_t>(chunk.point_count), target);
-      else detail::DecodePointwiseChunk(d.vlr, bytes, static_cast<size_t>(chunk.point_count), target);
+      if (d.vlr.layered())
+        detail::DecodeLayeredChunk(d.vlr, bytes, static_cast<size_t>(chunk.point_count), target);
+      else
+        detail::DecodePointwiseChunk(d.vlr, bytes, static_cast<size_t>(chunk.point_count), target);
     } catch (const detail::LazOverrun&) {
       error = "truncated or corrupt: decoding ran past its " + std::to_string(chunk.bytes) + " bytes";
     } catch (const detail::LazCorrupt& e) {
@@ -126,8 +130,8 @@ bool LazReader::Next(std::string& records) {
   // Report the first failing chunk, whichever thread saw it first, so the message is deterministic.
   for (size_t i = 0; i < errors.size(); ++i)
     if (!errors[i].empty())
-      Fail(d.file, "LAZ chunk " + std::to_string(begin + i) + " of " + std::to_string(d.chunks.size()) +
-                       " (at byte " + std::to_string(d.chunks[begin + i].offset) + ") " + errors[i]);
+      Fail(d.file, "LAZ chunk " + std::to_string(begin + i) + " of " + std::to_string(d.chunks.size()) + " (at byte " +
+                       std::to_string(d.chunks[begin + i].offset) + ") " + errors[i]);
   return true;
 }
 

@@ -9,16 +9,26 @@ namespace {
 
 const char* TypeName(std::uint16_t type) {
   switch (static_cast<LazItemType>(type)) {
-    case LazItemType::kByte: return "BYTE";
-    case LazItemType::kPoint10: return "POINT10";
-    case LazItemType::kGpsTime11: return "GPSTIME11";
-    case LazItemType::kRgb12: return "RGB12";
-    case LazItemType::kWavePacket13: return "WAVEPACKET13";
-    case LazItemType::kPoint14: return "POINT14";
-    case LazItemType::kRgb14: return "RGB14";
-    case LazItemType::kRgbNir14: return "RGBNIR14";
-    case LazItemType::kWavePacket14: return "WAVEPACKET14";
-    case LazItemType::kByte14: return "BYTE14";
+    case LazItemType::kByte:
+      return "BYTE";
+    case LazItemType::kPoint10:
+      return "POINT10";
+    case LazItemType::kGpsTime11:
+      return "GPSTIME11";
+    case LazItemType::kRgb12:
+      return "RGB12";
+    case LazItemType::kWavePacket13:
+      return "WAVEPACKET13";
+    case LazItemType::kPoint14:
+      return "POINT14";
+    case LazItemType::kRgb14:
+      return "RGB14";
+    case LazItemType::kRgbNir14:
+      return "RGBNIR14";
+    case LazItemType::kWavePacket14:
+      return "WAVEPACKET14";
+    case LazItemType::kByte14:
+      return "BYTE14";
   }
   return nullptr;
 }
@@ -31,9 +41,8 @@ struct Supported {
   bool layered;
 };
 constexpr Supported kSupported[] = {
-    {LazItemType::kPoint10, 2, 20, false}, {LazItemType::kGpsTime11, 2, 8, false},
-    {LazItemType::kRgb12, 2, 6, false},    {LazItemType::kByte, 2, 0, false},
-    {LazItemType::kPoint14, 3, 30, true},  {LazItemType::kRgb14, 3, 6, true},
+    {LazItemType::kPoint10, 2, 20, false}, {LazItemType::kGpsTime11, 2, 8, false}, {LazItemType::kRgb12, 2, 6, false},
+    {LazItemType::kByte, 2, 0, false},     {LazItemType::kPoint14, 3, 30, true},   {LazItemType::kRgb14, 3, 6, true},
     {LazItemType::kRgbNir14, 3, 8, true},  {LazItemType::kByte14, 3, 0, true},
 };
 
@@ -45,8 +54,8 @@ std::string LazItemName(const LazItem& item) {
          std::to_string(item.version);
 }
 
-LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count, size_t point_offset,
-                   int point_format, int record_length, const std::filesystem::path& file) {
+LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count, size_t point_offset, int point_format,
+                   int record_length, const std::filesystem::path& file) {
   size_t at = header_size;
   const char* payload = nullptr;
   size_t payload_size = 0;
@@ -54,8 +63,7 @@ LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count
     if (at + 54 > point_offset) Fail(file, "bad LAZ: VLR " + std::to_string(v) + " runs past the point data");
     const char* h = head.data() + at;
     const auto length = LoadAt<std::uint16_t>(h + 20);
-    if (at + 54 + length > point_offset)
-      Fail(file, "bad LAZ: VLR " + std::to_string(v) + " runs past the point data");
+    if (at + 54 + length > point_offset) Fail(file, "bad LAZ: VLR " + std::to_string(v) + " runs past the point data");
     if (std::strncmp(h + 2, "laszip encoded", 16) == 0 && LoadAt<std::uint16_t>(h + 18) == 22204) {
       payload = h + 54;
       payload_size = length;
@@ -78,8 +86,8 @@ LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count
                    " is not supported (pointwise-chunked 2 and layered-chunked 3 are)");
   if (vlr.chunk_size == 0) Fail(file, "bad LAZ: chunk size 0 in the LASzip VLR");
   if (vlr.layered() != (point_format >= 6))
-    Fail(file, std::string("bad LAZ: ") + (vlr.layered() ? "layered" : "pointwise") +
-                   " compressor for point format " + std::to_string(point_format));
+    Fail(file, std::string("bad LAZ: ") + (vlr.layered() ? "layered" : "pointwise") + " compressor for point format " +
+                   std::to_string(point_format));
   int total = 0;
   for (size_t i = 0; i < item_count; ++i) {
     const char* p = payload + 34 + 6 * i;

@@ -41,7 +41,7 @@ std::string LazItemName(const LazItem& item);
 /// layered POINT14/RGB14/RGBNIR14/BYTE14 v3 for formats 6-10, item sizes matching the record length.
 /// @throw voxfuse::Error naming the file (and the item) when the VLR is missing or malformed, or an item, item
 /// version or compressor is not supported (WAVEPACKET13/14 among them).
-LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count, size_t point_offset,
-                   int point_format, int record_length, const std::filesystem::path& file);
+LazVlr ParseLazVlr(const std::string& head, size_t header_size, size_t vlr_count, size_t point_offset, int point_format,
+                   int record_length, const std::filesystem::path& file);
 
 }  // namespace voxfuse::io::detail

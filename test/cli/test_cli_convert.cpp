@@ -106,9 +106,9 @@ TEST(CliConvert, DemFromLazMatchesLas) {
   VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.laz");
   const auto dir = voxfuse::test::ScratchDir("cli_dem_laz");
   const CliRun from_laz = Cli("dem --las " + voxfuse::test::DataPath("laz_las_pairs/simple.laz").string() +
-                           " --cell 10 --out " + (dir / "laz").string() + " --json");
+                              " --cell 10 --out " + (dir / "laz").string() + " --json");
   const CliRun from_las = Cli("dem --las " + voxfuse::test::DataPath("laz_las_pairs/simple.las").string() +
-                           " --cell 10 --out " + (dir / "las").string() + " --json");
+                              " --cell 10 --out " + (dir / "las").string() + " --json");
   ASSERT_EQ(from_laz.exit_code, 0) << from_laz.output;
   ASSERT_EQ(from_las.exit_code, 0) << from_las.output;
   EXPECT_EQ(Field(from_laz.output, "points"), 1065);

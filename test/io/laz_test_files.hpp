@@ -15,10 +15,11 @@ namespace voxfuse::test {
 class LazTableEncoder {
  public:
   void Compress(std::int32_t prediction, std::int32_t real, int context) {
-    const auto corr = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - static_cast<std::uint32_t>(prediction));
+    const auto corr =
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - static_cast<std::uint32_t>(prediction));
     // Magnitude class k: corrections 0, 1 are k = 0; k >= 1 holds [-(2^k - 1), -2^(k-1)] and [2^(k-1)+1, 2^k].
-    std::uint32_t c1 = corr <= 0 ? static_cast<std::uint32_t>(-static_cast<std::int64_t>(corr))
-                                 : static_cast<std::uint32_t>(corr - 1);
+    std::uint32_t c1 =
+        corr <= 0 ? static_cast<std::uint32_t>(-static_cast<std::int64_t>(corr)) : static_cast<std::uint32_t>(corr - 1);
     std::uint32_t k = 0;
     while (c1) {
       c1 >>= 1;

@@ -23,14 +23,28 @@ struct Field {
   int offset, size;
 };
 // Record fields of the two twins' point formats (LAS 1.4 R15 tables 7-10, 13).
-const std::vector<Field> kFormat3 = {{"X", 0, 4},           {"Y", 4, 4},           {"Z", 8, 4},
-                                     {"intensity", 12, 2},  {"return byte", 14, 1}, {"classification", 15, 1},
-                                     {"scan angle rank", 16, 1}, {"user data", 17, 1}, {"point source", 18, 2},
-                                     {"GPS time", 20, 8},   {"RGB", 28, 6}};
-const std::vector<Field> kFormat6 = {{"X", 0, 4},          {"Y", 4, 4},          {"Z", 8, 4},
-                                     {"intensity", 12, 2}, {"returns", 14, 1},   {"flags", 15, 1},
-                                     {"classification", 16, 1}, {"user data", 17, 1}, {"scan angle", 18, 2},
-                                     {"point source", 20, 2}, {"GPS time", 22, 8}};
+const std::vector<Field> kFormat3 = {{"X", 0, 4},
+                                     {"Y", 4, 4},
+                                     {"Z", 8, 4},
+                                     {"intensity", 12, 2},
+                                     {"return byte", 14, 1},
+                                     {"classification", 15, 1},
+                                     {"scan angle rank", 16, 1},
+                                     {"user data", 17, 1},
+                                     {"point source", 18, 2},
+                                     {"GPS time", 20, 8},
+                                     {"RGB", 28, 6}};
+const std::vector<Field> kFormat6 = {{"X", 0, 4},
+                                     {"Y", 4, 4},
+                                     {"Z", 8, 4},
+                                     {"intensity", 12, 2},
+                                     {"returns", 14, 1},
+                                     {"flags", 15, 1},
+                                     {"classification", 16, 1},
+                                     {"user data", 17, 1},
+                                     {"scan angle", 18, 2},
+                                     {"point source", 20, 2},
+                                     {"GPS time", 22, 8}};
 
 std::string AllRecords(LazReader& reader) {
   std::string all, batch;

@@ -11,7 +11,7 @@
 namespace voxfuse::io {
 
 struct LazReadConfig {
-  int num_threads = 0;        ///< chunks decoded in parallel; 0 = OpenMP default (voxfuse::ThreadCount)
+  int num_threads = 0;          ///< chunks decoded in parallel; 0 = OpenMP default (voxfuse::ThreadCount)
   size_t chunks_per_batch = 0;  ///< chunks per Next() call; 0 = 2 per thread. Memory is about this many chunks.
 };
 
