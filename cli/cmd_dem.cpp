@@ -85,7 +85,6 @@ int Run(const std::vector<std::string>& raw) {
   config.noise_b = args.GetDouble("noise-b");
   config.num_threads = static_cast<int>(args.GetInt("threads"));
   if (args.Has("max-range")) config.max_range_m = args.GetPositive("max-range");
-  if (config.num_threads < 0) throw UsageError("--threads must be >= 0");
   const long epsg_flag = args.Has("epsg") ? args.GetInt("epsg") : 0;
   // GeoTIFF's ProjectedCSTypeGeoKey holds EPSG codes 1024-32766 (32767 = user-defined); 0 = from the input.
   if (epsg_flag != 0 && (epsg_flag < 1024 || epsg_flag > 32767))

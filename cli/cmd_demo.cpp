@@ -119,7 +119,6 @@ int Run(const std::vector<std::string>& raw) {
   }
   const long rows = args.GetInt("rows"), cols = args.GetInt("cols"), threads = args.GetInt("threads");
   if (rows < 3 || cols < 3 || rows > 20 || cols > 20) throw UsageError("--rows and --cols must be in 3..20");
-  if (threads < 0) throw UsageError("--threads must be >= 0");
   const double voxel = args.GetPositive("voxel"), trunc = args.GetPositive("trunc");
   if (voxel < 0.001 || voxel > 0.1) throw UsageError("--voxel must be in [0.001, 0.1] m for this scene");
   const double noise = args.GetDouble("noise");

@@ -135,7 +135,6 @@ int Run(const std::vector<std::string>& raw) {
   const fs::path out = args.Get("out");
   const long threads = args.GetInt("threads");
   const long stride = args.GetInt("stride");
-  if (threads < 0) throw UsageError("--threads must be >= 0");
   if (stride < 1) throw UsageError("--stride must be >= 1");
   size_t max_frames = static_cast<size_t>(-1);
   if (args.Has("max-frames")) {

@@ -106,7 +106,6 @@ int Run(const std::vector<std::string>& raw) {
   if (method != "point" && method != "plane" && method != "sdf" && method != "global")
     throw UsageError("--method must be point, plane, sdf or global");
   const long threads = args.GetInt("threads"), iterations = args.GetInt("iterations");
-  if (threads < 0) throw UsageError("--threads must be >= 0");
   if (iterations < 1) throw UsageError("--iterations must be >= 1");
   const Pose T_init = args.Has("init") ? io::ReadPoseMatrix(args.Get("init")) : Pose::Identity();
   const PointCloud source = io::ReadPointCloud(args.Get("source"));

@@ -70,7 +70,7 @@ int Run(const std::vector<std::string>& raw) {
   const double voxel = args.GetPositive("voxel"), trunc = args.GetPositive("trunc");
   if (trunc < voxel) throw UsageError("--trunc must be at least --voxel");
   const long frames_limit = args.GetInt("frames"), stride = args.GetInt("stride"), threads = args.GetInt("threads");
-  if (frames_limit < 0 || stride < 1 || threads < 0) throw UsageError("--frames >= 0, --stride >= 1, --threads >= 0");
+  if (frames_limit < 0 || stride < 1) throw UsageError("--frames >= 0, --stride >= 1");
   const std::filesystem::path out = args.Get("out");
   PrepareOutputDir(out);
 
