@@ -5,6 +5,8 @@
 #include <voxfuse/io/atomic_file.hpp>
 #include <voxfuse/io/image_io.hpp>
 
+#include "vdb_check.hpp"
+
 #include <openvdb/io/File.h>
 
 #include <algorithm>
@@ -78,9 +80,12 @@ void SaveElevationGrids(const openvdb::GridPtrVec& grids, const std::filesystem:
   }
   WriteAtomically(file, [&](const std::filesystem::path& temporary) {
     try {
+      openvdb::MetaMap meta;  // sealed like a map (vdb_check.hpp)
+      meta.insertMeta(detail::kVdbChecksumField, openvdb::Int64Metadata(0));
       openvdb::io::File vdb(temporary.string());
-      vdb.write(grids);
+      vdb.write(grids, meta);
       vdb.close();
+      detail::SealVdbFile(temporary);
     } catch (const openvdb::Exception& e) {
       throw Error(file.string() + ": cannot write elevation map: " + e.what());
     }
@@ -90,6 +95,7 @@ void SaveElevationGrids(const openvdb::GridPtrVec& grids, const std::filesystem:
 openvdb::GridPtrVec LoadElevationGrids(const std::filesystem::path& file) {
   openvdb::initialize();
   Require(std::filesystem::is_regular_file(file), file.string() + ": elevation map file not found");
+  detail::CheckVdbFile(file);
   openvdb::GridPtrVecPtr grids;
   try {
     openvdb::io::File vdb(file.string());

@@ -3,6 +3,7 @@
 #include <voxfuse/io/atomic_file.hpp>
 
 #include "file_util.hpp"
+#include "vdb_check.hpp"
 
 #include <openvdb/io/File.h>
 
@@ -123,6 +124,8 @@ void SaveVolume(const Volume& volume, const fs::path& file) {
 
   // The file's own size goes into its metadata so a truncated copy is refused before OpenVDB reads a grid
   // (its decompressors trust the stream's sizes). Written twice: the Int64 field has the same size either way.
+  // Then the CRC-32 of the whole file goes into file_crc32, written as 0 (vdb_check.hpp).
+  meta.insertMeta(detail::kVdbChecksumField, openvdb::Int64Metadata(0));
   WriteAtomically(file, [&](const fs::path& temporary) {
     try {
       std::int64_t bytes = 0;
@@ -136,14 +139,16 @@ void SaveVolume(const Volume& volume, const fs::path& file) {
         if (pass == 1 && written != bytes) Fail(file, "cannot write VDB file: its size changed between passes");
         bytes = written;
       }
+      detail::SealVdbFile(temporary);
     } catch (const openvdb::Exception& e) {
       Fail(file, std::string("cannot write VDB file: ") + e.what());
     }
   });
 }
 
-Volume LoadVolume(const fs::path& file) {
+Volume LoadVolume(const fs::path& file, UnsealedMaps unsealed) {
   InitializeOpenVdb();
+  detail::CheckVdbFile(file, unsealed == UnsealedMaps::kRefuse);
   openvdb::io::File vdb(file.string());
   OpenOrFail(vdb, file);
   try {
@@ -182,8 +187,9 @@ Volume LoadVolume(const fs::path& file) {
   }
 }
 
-VolumeInfo ReadVolumeInfo(const fs::path& file) {
+VolumeInfo ReadVolumeInfo(const fs::path& file, UnsealedMaps unsealed) {
   InitializeOpenVdb();
+  detail::CheckVdbFile(file, unsealed == UnsealedMaps::kRefuse);
   openvdb::io::File vdb(file.string());
   OpenOrFail(vdb, file);
   try {

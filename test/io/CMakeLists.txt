@@ -9,3 +9,6 @@ if(TARGET voxfuse::fusion)
 endif()
 # LAZ decoding against the uncompressed twins in ../shared/data/laz_las_pairs.
 voxfuse_add_test(test_laz SOURCES test_laz.cpp DEPS voxfuse::io voxfuse::core)
+# The structural checks and CRC seal of .vdb files (private io header), and the fuzzers' regression inputs.
+voxfuse_add_test(test_vdb_check SOURCES test_vdb_check.cpp DEPS voxfuse::io voxfuse::core)
+target_include_directories(test_vdb_check PRIVATE ${PROJECT_SOURCE_DIR}/io/src)

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Fuzzes every reader for SECONDS each (default 60) with libFuzzer, under ASan + UBSan, in the sanitizer build
+# (scripts/test_sanitizers.sh builds it). Seeds: fuzz/corpus/<target>/ plus, when present, the real files of
+# $VOXFUSE_DATA_DIR (default ../shared/data). The growing corpus stays in build-sanitize/fuzz/corpus/<target>;
+# a crash, hang (> 10 s per input) or memory use over 1 GB leaves its input in build-sanitize/fuzz/findings/ and
+# fails the run. Each finding becomes a fix and a file under test/io/fuzz_regressions/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+export OMP_WAIT_POLICY=PASSIVE
+build=build-sanitize
+if [ ! -f "$build/CMakeCache.txt" ] || ! grep -q 'VOXFUSE_BUILD_FUZZERS:BOOL=ON' "$build/CMakeCache.txt"; then
+  bash scripts/test_sanitizers.sh --build-only
+fi
+cmake --build "$build" -j"$(nproc)" --target fuzzers
+data=${VOXFUSE_DATA_DIR:-$PWD/../shared/data}
+export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:allocator_may_return_null=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+
+# Real files that seed a target, by target name (globs under $data; missing ones are skipped).
+real_seeds() {
+  case $1 in
+    las) echo "$data"/laz_las_pairs/*.las "$data"/aerial_lidar_las/simple.las ;;
+    laz) echo "$data"/laz_las_pairs/*.laz ;;
+    pcd) echo "$data"/pcl_object_recognition/*.pcd ;;
+    imu_csv) echo "$data"/euroc_v101_stereo_imu/mav0/imu0/data.csv ;;
+    trajectory) echo "$data"/lidar_pair_fast_gicp/relative.txt ;;
+  esac
+}
+
+findings=$build/fuzz/findings
+mkdir -p "$findings"
+failed=()
+run_one() {
+  local target=$1 name=${1#fuzz_}
+  local corpus=$build/fuzz/corpus/$name seeds=$build/fuzz/seeds/$name
+  mkdir -p "$corpus" "$seeds"
+  cp -f fuzz/corpus/"$name"/* "$seeds"/ 2>/dev/null || true
+  for f in $(real_seeds "$name"); do
+    if [ -f "$f" ] && [ "$(stat -c %s "$f")" -le 1048576 ]; then ln -sf "$f" "$seeds/"; fi
+  done
+  if "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=1024 -max_len=65536 \
+      -artifact_prefix="$findings/$name-" -print_final_stats=1 "$corpus" "$seeds" > "$build/fuzz/$name.log" 2>&1; then
+    echo "fuzz: $name ok ($(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$build/fuzz/$name.log" | grep -o '[0-9]*$') runs)"
+  else
+    echo "fuzz: $name FAILED; log $build/fuzz/$name.log:" >&2
+    grep -E 'ERROR|SUMMARY|Test unit written|terminate|what\(\)' "$build/fuzz/$name.log" | head -20 >&2
+    return 1
+  fi
+}
+targets=$(cd "$build/fuzz" && ls fuzz_* | grep -v '\.log$' || true)
+jobs=$(nproc)
+pids=()
+names=()
+for t in $targets; do
+  run_one "$t" &
+  pids+=($!)
+  names+=("$t")
+  if [ ${#pids[@]} -ge "$jobs" ]; then
+    if ! wait "${pids[0]}"; then failed+=("${names[0]}"); fi
+    pids=("${pids[@]:1}")
+    names=("${names[@]:1}")
+  fi
+done
+for i in "${!pids[@]}"; do
+  if ! wait "${pids[$i]}"; then failed+=("${names[$i]}"); fi
+done
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "fuzz: findings in ${failed[*]} (inputs in $findings)" >&2
+  exit 1
+fi
+echo "fuzz: $(echo $targets | wc -w) targets, ${seconds} s each, no findings"
