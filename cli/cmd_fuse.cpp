@@ -132,6 +132,7 @@ int Run(const std::vector<std::string>& raw) {
   if (sources != 1) throw UsageError("give exactly one of --depth-log, --tum, --kitti");
   const double voxel = args.GetPositive("voxel");
   const double trunc = args.Has("trunc") ? args.GetPositive("trunc") : 3.0 * voxel;
+  if (trunc < voxel) throw UsageError("--trunc must be at least --voxel");
   const fs::path out = args.Get("out");
   const long threads = args.GetInt("threads");
   const long stride = args.GetInt("stride");
