@@ -4,7 +4,8 @@
 set -euo pipefail
 packages=(build-essential cmake git pkg-config ccache
   libeigen3-dev libopenvdb-dev libtbb-dev libopencv-dev libpcl-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libgdal-dev gdal-bin)
+  libgtest-dev libgmock-dev libbenchmark-dev libgdal-dev gdal-bin
+  pybind11-dev python3-dev python3-numpy python3-pytest)
 if [ "${VOXFUSE_WITH_PEERS:-0}" = 1 ]; then packages+=(libopen3d-dev); fi
 
 missing=()

@@ -25,6 +25,13 @@ if ! (cd / && "$prefix/bin/voxfuse" --help >/dev/null); then
   echo "test.sh: the installed $prefix/bin/voxfuse does not start" >&2
   exit 1
 fi
+# The installed Python package imports from outside the build tree too (its RUNPATH finds the installed libraries).
+pydir=$prefix/$(sed -n 's/^VOXFUSE_PYTHON_INSTALL_DIR:STRING=//p' build/CMakeCache.txt)
+python=$(sed -n 's/^Python3_EXECUTABLE:FILEPATH=//p' build/CMakeCache.txt)
+if [ -d "$pydir/voxfuse" ] && ! (cd / && PYTHONPATH="$pydir" "$python" -c 'import voxfuse'); then
+  echo "test.sh: the installed Python package in $pydir does not import" >&2
+  exit 1
+fi
 cmake -S test/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" "${launcher[@]}"
 cmake --build build/consumer -j"$jobs"
 ./build/consumer/voxfuse_consumer
