@@ -151,8 +151,8 @@ void BindIo(py::module_& m) {
         return io::ReadPointCloud(path);
       },
       py::arg("path"),
-      "Reads a PointCloud by extension: .pcd, .ply, .bin (KITTI), .las / .laz (points relative to the file's "
-      "local origin; use read_las for the georeference).");
+      "Reads a PointCloud by extension: .pcd, .ply, .bin (KITTI), .las / .laz (world coordinates in float64; "
+      "read_las gives them relative to a local origin, with the other LAS fields).");
   m.def(
       "write_point_cloud",
       [](const fs::path& path, const py::handle& cloud_obj, bool float64) {

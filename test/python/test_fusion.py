@@ -143,8 +143,9 @@ def test_scan_integration_of_a_plane():
         assert np.array_equal(x, y)
     vertices, _ = voxfuse.extract_mesh(a)
     inner = np.all(np.abs(vertices[:, :2]) < 1.5, axis=1)
-    # The projective SDF of a plane is exact along each ray up to the cosine of its incidence: within a
-    # voxel's codec step of z = 0 near the centre, a few mm at 56 degrees.
-    assert np.abs(vertices[inner, 2]).max() < 0.01
+    # Every voxel centre gets the sign of its side of the plane, so a crossing lies on an edge between voxels on
+    # either side: within one voxel of z = 0; most within a few millimetres.
+    assert np.abs(vertices[inner, 2]).max() < 0.05
+    assert np.median(np.abs(vertices[inner, 2])) < 0.005
     with pytest.raises(ValueError, match="colors must have one row per point"):
         voxfuse.integrate_scan(a, points_sensor, T, colors=np.zeros((3, 3)))

@@ -22,8 +22,9 @@ def test_detect_matches_the_cli(files):
     assert len(instances) == len(report["instances"])
     for ours, theirs in zip(instances, report["instances"]):
         assert ours.verified == theirs["verified"] and ours.inliers == theirs["inliers"]
-        assert np.allclose(ours.T_scene_model, np.array(theirs["T_scene_model"]).reshape(4, 4), rtol=0, atol=1e-12)
-        assert ours.score == pytest.approx(theirs["score"], rel=1e-12)
+        T_cli = np.array(theirs["T_scene_model"]).reshape(4, 4)
+        assert np.allclose(ours.T_scene_model, T_cli, rtol=0, atol=1e-9)
+        assert ours.score == pytest.approx(theirs["score"], rel=1e-9)  # JSON: 10 significant digits
 
 
 def test_detect_errors(files):

@@ -32,7 +32,7 @@ def test_lidar_pair_matches_reference(pair, lidar_result):
     # The C++ test's bar against the (GICP-derived) reference: 2 cm and 0.2 degree.
     assert np.linalg.norm(T[:3, 3] - T_ref[:3, 3]) < 0.02
     assert rotation_deg(T, T_ref) < 0.2
-    assert set(info.seconds_by_stage) >= {"crop", "downsample", "kdtree"}
+    assert set(info.seconds_by_stage) >= {"downsample", "kdtree", "solve"}  # the crop runs inside the downsample
     assert info.hessian.shape == (6, 6) and np.allclose(info.hessian, info.hessian.T)
 
 
@@ -40,8 +40,8 @@ def test_lidar_pair_matches_the_cli(pair, lidar_result):
     d, _, _, _ = pair
     report = cli("register", "--source", d / "251371071.pcd", "--target", d / "251370668.pcd", "--lidar")
     T, info = lidar_result
-    # Same code, same inputs, deterministic for any thread count: equal to the printed precision (JSON 17 digits).
-    assert np.allclose(np.array(report["T_target_source"]).reshape(4, 4), T, rtol=0, atol=1e-12)
+    # Same code, same inputs, deterministic for any thread count: equal to the JSON's 10 significant digits.
+    assert np.allclose(np.array(report["T_target_source"]).reshape(4, 4), T, rtol=0, atol=1e-9)
     assert report["iterations"] == info.iterations and report["points_used"] == info.points_used
 
 
@@ -60,7 +60,7 @@ def test_point_to_sdf_matches_the_cli(pair):
     T, info = voxfuse.register(source, vol, "sdf", max_iterations=50)
     report = cli("register", "--source", d / "251371071.pcd", "--target", d / "251370668.pcd", "--method", "sdf",
                  "--voxel", 0.1, "--trunc", 0.4)
-    assert np.allclose(np.array(report["T_target_source"]).reshape(4, 4), T, rtol=0, atol=1e-12)
+    assert np.allclose(np.array(report["T_target_source"]).reshape(4, 4), T, rtol=0, atol=1e-9)
     assert info.points_used == report["points_used"] > 0
     T2, info2 = voxfuse.register_to_sdf(vol, source, kernel_scale=0.05, max_iterations=50)
     assert np.array_equal(T2, T) and info2.iterations == info.iterations
