@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Python overhead of the bindings against the C++ calls they wrap, on real data (issue 17: at most 5 %).
 
-    PYTHONPATH=build/python python3 python/measure_overhead.py --cli build/cli/voxfuse --data ../shared/data
+    PYTHONPATH=build/python python3 python/tools/measure_overhead.py --cli build/cli/voxfuse --data ../shared/data
 
 Depth: integrate_depth on 640x480 uint16 frames of 7-Scenes (conversion to metres included) against
 `voxfuse fuse --json`'s integrate_seconds (IntegrateDepth alone, PNG decoding excluded), same frames, same
