@@ -13,7 +13,7 @@ target_link_libraries(voxfuse_python PRIVATE
 target_compile_definitions(voxfuse_python PRIVATE VOXFUSE_VERSION="${PROJECT_VERSION}")
 voxfuse_set_warnings(voxfuse_python)
 
-foreach(file __init__.py __init__.pyi py.typed)
+foreach(file __init__.py __init__.pyi py.typed distributed.py)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/voxfuse/${file} ${package_dir}/${file} COPYONLY)
 endforeach()
 
@@ -26,5 +26,5 @@ endif()
 file(RELATIVE_PATH _python_to_lib ${_python_full_dir} ${CMAKE_INSTALL_FULL_LIBDIR})
 set_target_properties(voxfuse_python PROPERTIES INSTALL_RPATH "$ORIGIN/${_python_to_lib}")
 install(TARGETS voxfuse_python LIBRARY DESTINATION ${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse)
-install(FILES ${package_dir}/__init__.py ${package_dir}/__init__.pyi ${package_dir}/py.typed
+install(FILES ${package_dir}/__init__.py ${package_dir}/__init__.pyi ${package_dir}/py.typed ${package_dir}/distributed.py
         DESTINATION ${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse)
