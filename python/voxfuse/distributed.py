@@ -1,4 +1,6 @@
-"""Elevation maps larger than one machine on Dask: one DEM tile per task, GeoTIFF tiles plus a GDAL VRT mosaic.
+"""Maps larger than one machine on Dask: DEM tiles (GeoTIFF + GDAL VRT) and TSDF tiles (.vdb + mesh + index).
+
+DEM (dem_tiles):
 
     from distributed import Client, LocalCluster
     import voxfuse.distributed as vd
@@ -16,6 +18,14 @@ index.json and dem.vrt (a mosaic GDAL reads as one raster).
 
 Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
 input should itself be tiled, as surveys are.
+
+TSDF (tsdf_tiles): a lidar log (scan files + T_world_sensor poses) fused into tiles of tile_leaves^3 OpenVDB
+leaves. A first pass (one task per scan) finds the tiles each scan's returns reach; then each tile's task fuses,
+in log order, the returns within a halo of its core box: truncation + 2 voxel diagonals + a voxel, so every ray
+that updates a voxel of the core, or of the one-voxel ring around it, is fused. IntegrateScan applies each
+leaf's rays in scan order, so those voxels equal the single-volume ones exactly. Each task writes
+tsdf_<a>_<b>_<c>.vdb (core plus halo; the index gives the exact core box) and mesh_<a>_<b>_<c>.ply holding
+the triangles whose centroid lies in the core box, so the tiles' meshes meet without gaps or overlaps.
 """
 
 import json
@@ -181,3 +191,115 @@ def mosaic(index, out_dir):
         view = out[dy:dy + t["height"], dx:dx + t["width"]]
         view[band != -9999.0] = band[band != -9999.0]
     return out, (x0, y0)
+
+
+def tsdf_halo(voxel_size, truncation):
+    """Routing halo [m]: a return updates voxels within truncation along its ray plus its 8 interpolation voxels
+    (within a voxel diagonal); 2 diagonals and a voxel more keep the one-voxel ring around a core exact too."""
+    return truncation + 2.0 * math.sqrt(3.0) * voxel_size + voxel_size
+
+
+def _world(cloud_points, T):
+    T = np.asarray(T, float)
+    return cloud_points @ T[:3, :3].T + T[:3, 3]
+
+
+def _in_range(points, min_range, max_range):
+    r = np.linalg.norm(points, axis=1)
+    # A small margin: the C++ integrator applies the exact limits; routing must only not lose a return.
+    return np.isfinite(r) & (r >= min_range * (1 - 1e-9)) & (r <= max_range * (1 + 1e-9))
+
+
+def _scan_tiles(path, T, voxel_size, tile_voxels, halo, min_range, max_range):
+    cloud = _vf.read_point_cloud(path)
+    p = cloud.points[_in_range(cloud.points, min_range, max_range)]
+    if len(p) == 0:
+        return []
+    w = _world(p, T)
+    span = tile_voxels * voxel_size
+    # Core of tile a along an axis: voxels [a N, (a + 1) N), i.e. world [(a N - 1/2) v, ((a + 1) N - 1/2) v).
+    lo = np.floor((w + 0.5 * voxel_size - halo) / span).astype(np.int64)
+    hi = np.floor((w + 0.5 * voxel_size + halo) / span).astype(np.int64)
+    keys = set()
+    for dx in range(int((hi - lo)[:, 0].max()) + 1):
+        for dy in range(int((hi - lo)[:, 1].max()) + 1):
+            for dz in range(int((hi - lo)[:, 2].max()) + 1):
+                k = lo + [dx, dy, dz]
+                ok = np.all(k <= hi, axis=1)
+                keys.update(map(tuple, np.unique(k[ok], axis=0).tolist()))
+    return sorted(keys)
+
+
+def _core_box(tile, tile_voxels, voxel_size):
+    t = np.asarray(tile, float)
+    return (t * tile_voxels - 0.5) * voxel_size, ((t + 1) * tile_voxels - 0.5) * voxel_size
+
+
+def _tsdf_tile(tile, scans, voxel_size, truncation, tile_voxels, halo, min_range, max_range, out_dir):
+    vol = _vf.Volume(voxel_size, truncation)
+    lo, hi = _core_box(tile, tile_voxels, voxel_size)
+    for path, T in scans:
+        cloud = _vf.read_point_cloud(path)
+        w = _world(cloud.points, T)
+        keep = np.all((w >= lo - halo) & (w < hi + halo), axis=1)
+        if keep.any():
+            _vf.integrate_scan(vol, np.ascontiguousarray(cloud.points[keep]), T, min_range=min_range,
+                               max_range=max_range)
+    if vol.active_voxel_count == 0:
+        return None
+    name = "_".join(str(int(k)) for k in tile)
+    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
+    vertices, triangles = _vf.extract_mesh(vol)
+    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
+    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
+    ijk, _, _ = vol.voxels()
+    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
+    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
+            "core_index_min": [int(k) * tile_voxels for k in tile],
+            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
+            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles))}
+
+
+def core_triangles(vertices, triangles, lo, hi):
+    """The triangles whose centroid lies in the half-open box [lo, hi), with their vertices re-indexed."""
+    if len(triangles) == 0:
+        return vertices[:0], triangles
+    centroid = vertices[triangles].mean(axis=1)
+    keep = np.all((centroid >= lo) & (centroid < hi), axis=1)
+    used, inverse = np.unique(triangles[keep], return_inverse=True)
+    return np.ascontiguousarray(vertices[used]), inverse.reshape(-1, 3).astype(np.int32)
+
+
+def tsdf_tiles(client, scan_paths, poses, voxel_size, truncation, tile_leaves, out_dir, min_range=0.5,
+               max_range=100.0):
+    """Fuses a lidar log into TSDF tiles on the Dask `client`; returns the index dict (also out_dir/index.json).
+
+    scan_paths: scan files (.pcd, .ply, .bin, .las; points in the sensor frame); poses: (N, 4, 4) T_world_sensor;
+    tile_leaves: tile edge in 8^3 leaves (the core is tile_leaves * 8 voxels on each axis, leaf aligned).
+    """
+    poses = np.asarray(poses, float)
+    if len(scan_paths) == 0 or poses.shape != (len(scan_paths), 4, 4):
+        raise ValueError("tsdf_tiles: give one 4x4 pose per scan (and at least one scan)")
+    if tile_leaves < 1:
+        raise ValueError("tsdf_tiles: tile_leaves must be >= 1")
+    out_dir = os.path.abspath(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    scan_paths = [os.path.abspath(p) for p in scan_paths]
+    tile_voxels = 8 * tile_leaves
+    halo = tsdf_halo(voxel_size, truncation)
+    touched = client.gather([client.submit(_scan_tiles, p, T, voxel_size, tile_voxels, halo, min_range, max_range,
+                                           key=f"voxfuse-scan-tiles-{k}-{out_dir}", retries=2)
+                             for k, (p, T) in enumerate(zip(scan_paths, poses))])
+    by_tile = {}
+    for k, keys in enumerate(touched):  # in log order, so each tile fuses its scans in log order
+        for key in keys:
+            by_tile.setdefault(key, []).append((scan_paths[k], poses[k]))
+    futures = [client.submit(_tsdf_tile, key, scans, voxel_size, truncation, tile_voxels, halo, min_range,
+                             max_range, out_dir, key=f"voxfuse-tsdf-tile-{'-'.join(map(str, key))}-{out_dir}",
+                             retries=2)
+               for key, scans in sorted(by_tile.items())]
+    tiles = [t for t in client.gather(futures) if t is not None]
+    index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
+             "tile_leaves": tile_leaves, "halo_m": halo, "scans": scan_paths, "tiles": tiles}
+    _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
+    return index

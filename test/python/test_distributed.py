@@ -89,3 +89,50 @@ def test_errors(tmp_path, client):
     bad.write_bytes(b"x" * 300)
     with pytest.raises(voxfuse.Error, match="bad.las"):
         vd.dem_tiles(client, [str(bad)], CELL, TILE, str(tmp_path))
+
+
+VOXEL, TRUNC, LEAVES = 0.25, 0.75, 8  # 16 m tiles over the ~100 m lidar pair
+
+
+@pytest.fixture(scope="module")
+def lidar_log():
+    d = data_path("lidar_pair_fast_gicp")
+    paths = [str(d / "251370668.pcd"), str(d / "251371071.pcd")]
+    poses = np.stack([np.eye(4), voxfuse.read_pose_matrix(str(d / "relative.txt"))])
+    single = voxfuse.Volume(VOXEL, TRUNC)
+    for path, T in zip(paths, poses):
+        voxfuse.integrate_scan(single, voxfuse.read_point_cloud(path).points, T, min_range=1.5)
+    return paths, poses, single
+
+
+def test_tiled_tsdf_equals_single_volume(lidar_log, client, tmp_path):
+    paths, poses, single = lidar_log
+    index = vd.tsdf_tiles(client, paths, poses, VOXEL, TRUNC, LEAVES, str(tmp_path), min_range=1.5)
+    assert len(index["tiles"]) >= 8
+    ijk, sdf, weight = single.voxels()
+    key = {tuple(v): q for q, v in enumerate(ijk.tolist())}
+    total = 0
+    for t in index["tiles"]:
+        tile = voxfuse.load(str(tmp_path / t["vdb"]))
+        tijk, tsdf, tweight = tile.voxels()
+        lo, hi = np.array(t["core_index_min"]), np.array(t["core_index_max"])
+        core = np.all((tijk >= lo) & (tijk <= hi), axis=1)
+        total += core.sum()
+        rows = np.array([key[tuple(v)] for v in tijk[core].tolist()], dtype=np.int64)
+        # Every core voxel of a tile is the single volume's voxel, bit for bit.
+        assert np.array_equal(tsdf[core], sdf[rows]) and np.array_equal(tweight[core], weight[rows])
+    assert total == len(sdf)  # and the cores together hold every voxel once
+
+    # The tiles' meshes are the single volume's mesh cut along the core boxes: same triangles, no seam.
+    v, t = voxfuse.extract_mesh(single)
+    def rows_sorted(a):
+        return a[np.lexsort(a.T[::-1])]
+
+    expect = rows_sorted(v[t].reshape(-1, 9))
+    parts = []
+    for tile in index["tiles"]:
+        tv, tt = voxfuse.read_mesh(str(tmp_path / tile["mesh"]))
+        parts.append(tv[tt].reshape(-1, 9))
+    got = rows_sorted(np.concatenate(parts))
+    assert got.shape == expect.shape
+    assert np.array_equal(got, rows_sorted(expect.astype(np.float32).astype(np.float64)))  # .ply: float32
