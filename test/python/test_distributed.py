@@ -136,3 +136,16 @@ def test_tiled_tsdf_equals_single_volume(lidar_log, client, tmp_path):
     got = rows_sorted(np.concatenate(parts))
     assert got.shape == expect.shape
     assert np.array_equal(got, rows_sorted(expect.astype(np.float32).astype(np.float64)))  # .ply: float32
+
+
+def test_example_script(inputs, tmp_path):
+    import os
+    import sys
+
+    examples = os.environ.get("VOXFUSE_EXAMPLES_DIR", os.path.join(os.path.dirname(__file__), "../../examples/python"))
+    command = [sys.executable, os.path.join(examples, "dem_tiles_dask.py"), *inputs, "--cell", CELL, "--tile-cells",
+               TILE, "--out", tmp_path, "--workers", 2, "--threads"]
+    done = subprocess.run(list(map(str, command)), capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    index = json.loads((tmp_path / "index.json").read_text())
+    assert len(index["tiles"]) >= 12 and (tmp_path / "dem.vrt").exists()
