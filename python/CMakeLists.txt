@@ -2,7 +2,7 @@
 # importable package in the build tree (<build>/python/voxfuse: PYTHONPATH=<build>/python) and installed to
 # <prefix>/${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse (PYTHONPATH=<prefix>/${VOXFUSE_PYTHON_INSTALL_DIR}).
 set(VOXFUSE_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE STRING
-    "Where the voxfuse Python package is installed, relative to the prefix (Debian: /usr/lib/python3/dist-packages is on sys.path)")
+    "Where the voxfuse Python package is installed, relative to the prefix (on Debian's sys.path under /usr)")
 
 file(GLOB python_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(voxfuse_python MODULE ${python_sources})
@@ -26,5 +26,5 @@ endif()
 file(RELATIVE_PATH _python_to_lib ${_python_full_dir} ${CMAKE_INSTALL_FULL_LIBDIR})
 set_target_properties(voxfuse_python PROPERTIES INSTALL_RPATH "$ORIGIN/${_python_to_lib}")
 install(TARGETS voxfuse_python LIBRARY DESTINATION ${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse)
-install(FILES ${package_dir}/__init__.py ${package_dir}/__init__.pyi ${package_dir}/py.typed ${package_dir}/distributed.py
-        DESTINATION ${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse)
+install(FILES ${package_dir}/__init__.py ${package_dir}/__init__.pyi ${package_dir}/py.typed
+              ${package_dir}/distributed.py DESTINATION ${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse)

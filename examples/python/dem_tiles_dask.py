@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Build a DEM larger than one machine on Dask: GeoTIFF tiles, their VRT mosaic and an index.
 
-    python3 dem_tiles_dask.py FILE.laz [...] --cell C --tile-cells N --out DIR [--workers 2 [--threads] | --scheduler ADDR]
+    python3 dem_tiles_dask.py FILE.laz [...] --cell C --tile-cells N --out DIR
+                              [--workers 2 [--threads] | --scheduler ADDR]
 
 Without --scheduler a LocalCluster of --workers processes runs here; with it, the same tasks run on that
 cluster's workers (which need voxfuse importable and the input files at the same paths). Open DIR/dem.vrt in

@@ -36,9 +36,9 @@ py::dict StatsDict(const CloudIntegrationStats& s) {
   return d;
 }
 
-py::dict Integrate(ElevationMap& map, const py::handle& points, const py::handle& T, double timestamp,
-                   double noise_a, double noise_b, double gate_mahalanobis, int gate_min_count, double gate_floor,
-                   double min_range, double max_range, const py::handle& sensor_origin, int num_threads) {
+py::dict Integrate(ElevationMap& map, const py::handle& points, const py::handle& T, double timestamp, double noise_a,
+                   double noise_b, double gate_mahalanobis, int gate_min_count, double gate_floor, double min_range,
+                   double max_range, const py::handle& sensor_origin, int num_threads) {
   PointCloud storage;
   const PointCloud& cloud = CloudFromObject(points, storage, "points");
   const Pose T_world_sensor = PoseFromObject(T, "T_world_sensor");
@@ -221,8 +221,7 @@ void BindDem(py::module_& m) {
           py::arg("x"), py::arg("y"),
           "World elevation at (x, y): bilinear between observed cell centres, else the cell's mean; None when "
           "unobserved.")
-      .def("raster", &Raster, py::arg("epsg") = 0,
-           "The C++ DEM raster (what the GeoTIFF holds): a DemRaster.")
+      .def("raster", &Raster, py::arg("epsg") = 0, "The C++ DEM raster (what the GeoTIFF holds): a DemRaster.")
       .def(
           "write_geotiff",
           [](const ElevationMap& map, const std::string& path, int epsg) {

@@ -34,9 +34,9 @@ IntegrationStats Depth(Volume& volume, const py::handle& depth_obj, const py::ha
   return IntegrateDepth(volume, depth, camera, T_world_camera, c, color_obj.is_none() ? nullptr : &color);
 }
 
-IntegrationStats Scan(Volume& volume, const py::handle& points, const py::handle& T, double min_range,
-                      double max_range, const std::string& weighting, float max_weight, bool space_carving,
-                      const py::handle& colors, int num_threads) {
+IntegrationStats Scan(Volume& volume, const py::handle& points, const py::handle& T, double min_range, double max_range,
+                      const std::string& weighting, float max_weight, bool space_carving, const py::handle& colors,
+                      int num_threads) {
   PointCloud storage;
   const PointCloud& given = CloudFromObject(points, storage, "points");
   PointCloud with_colors;
@@ -68,8 +68,9 @@ void BindFusion(py::module_& m) {
       .def_readonly("voxel_updates", &IntegrationStats::voxel_updates, "voxel running-average updates")
       .def_readonly("leaves_touched", &IntegrationStats::leaves_touched, "8^3 leaves updated")
       .def("__repr__", [](const IntegrationStats& s) {
-        return "IntegrationStats(points=" + std::to_string(s.points) + ", voxel_updates=" +
-               std::to_string(s.voxel_updates) + ", leaves_touched=" + std::to_string(s.leaves_touched) + ")";
+        return "IntegrationStats(points=" + std::to_string(s.points) +
+               ", voxel_updates=" + std::to_string(s.voxel_updates) +
+               ", leaves_touched=" + std::to_string(s.leaves_touched) + ")";
       });
 
   m.def("integrate_depth", &Depth, py::arg("volume"), py::arg("depth"), py::arg("K"), py::arg("T_world_camera"),

@@ -132,8 +132,7 @@ void BindIo(py::module_& m) {
       py::arg("path"), py::arg("depth"), py::arg("depth_scale") = 1000.0,
       "Writes depth ((H, W) float32 metres, or uint16 units) as a 16-bit PNG of round(depth * depth_scale).");
   m.def(
-      "write_png",
-      [](const fs::path& path, const py::handle& rgb) { io::WritePng(path, RgbFromArray(rgb, "image")); },
+      "write_png", [](const fs::path& path, const py::handle& rgb) { io::WritePng(path, RgbFromArray(rgb, "image")); },
       py::arg("path"), py::arg("image"), "Writes an (H, W, 3) uint8 RGB image as PNG.");
   m.def(
       "read_rgb",
@@ -218,16 +217,16 @@ void BindIo(py::module_& m) {
           "classification", [](py::object self) { return View1(self.cast<io::LasCloud&>().classification, self); },
           "(N,) uint8 ASPRS class")
       .def_property_readonly(
-          "intensity", [](py::object self) { return View1(self.cast<io::LasCloud&>().intensity, self); },
-          "(N,) uint16")
+          "intensity", [](py::object self) { return View1(self.cast<io::LasCloud&>().intensity, self); }, "(N,) uint16")
       .def_property_readonly(
           "gps_time", [](py::object self) { return View1(self.cast<io::LasCloud&>().gps_time, self); },
           "(N,) float64, empty when the point format has none")
       .def_property_readonly(
           "colors", [](py::object self) { return ViewArray(self.cast<io::LasCloud&>().colors, self); },
           "(N, 3) float32 RGB in [0, 1], (0, 3) when the format has none")
-      .def_property_readonly("header", [](const io::LasCloud& c) { return LasHeaderDict(c.header); },
-                             "header fields (version, point_format, scale, offset, bounds, epsg, units, ...)")
+      .def_property_readonly(
+          "header", [](const io::LasCloud& c) { return LasHeaderDict(c.header); },
+          "header fields (version, point_format, scale, offset, bounds, epsg, units, ...)")
       .def("__len__", &io::LasCloud::size)
       .def(
           "to_point_cloud",
@@ -282,8 +281,7 @@ void BindIo(py::module_& m) {
         d["T_cam_velo"] = log.T_cam_velo ? py::object(PoseToArray(*log.T_cam_velo)) : py::none();
         return d;
       },
-      py::arg("dir"),
-      "A KITTI odometry folder: dict of scan_paths, T_world_velo (N, 4, 4), T_world_cam, T_cam_velo.");
+      py::arg("dir"), "A KITTI odometry folder: dict of scan_paths, T_world_velo (N, 4, 4), T_world_cam, T_cam_velo.");
   m.def(
       "read_tum_trajectory", [](const fs::path& p) { return TrajectoryTuple(io::ReadTumTrajectory(p)); },
       py::arg("path"), "TUM trajectory: (timestamps (N,) float64, poses (N, 4, 4)).");
@@ -298,7 +296,9 @@ void BindIo(py::module_& m) {
       py::arg("path"), py::arg("timestamps"), py::arg("poses"), "Writes a TUM trajectory (17 significant digits).");
   m.def(
       "write_kitti_trajectory",
-      [](const fs::path& p, const py::handle& poses) { io::WriteKittiTrajectory(p, TrajectoryFrom(py::none(), poses)); },
+      [](const fs::path& p, const py::handle& poses) {
+        io::WriteKittiTrajectory(p, TrajectoryFrom(py::none(), poses));
+      },
       py::arg("path"), py::arg("poses"), "Writes a KITTI poses file (bit-exact round trip).");
   m.def(
       "read_pose_matrix", [](const fs::path& p) { return PoseToArray(io::ReadPoseMatrix(p)); }, py::arg("path"),

@@ -82,9 +82,9 @@ void BindOutliers(py::module_& m) {
                            "Mahalanobis distance or k-means distance; a window is an outlier when its score > "
                            "threshold.")
       .def_static("fit", &Fit, py::arg("samples"), py::arg("method") = "gmm", py::arg("window") = 200,
-                  py::arg("threshold_quantile") = 0.995, py::arg("threshold_margin") = 1.0,
-                  py::arg("components") = 3, py::arg("diagonal") = true, py::arg("clusters") = 8,
-                  py::arg("shrinkage") = -1.0, py::arg("seed") = 1, py::arg("num_threads") = 0,
+                  py::arg("threshold_quantile") = 0.995, py::arg("threshold_margin") = 1.0, py::arg("components") = 3,
+                  py::arg("diagonal") = true, py::arg("clusters") = 8, py::arg("shrinkage") = -1.0, py::arg("seed") = 1,
+                  py::arg("num_threads") = 0,
                   "Fits on clean (inlier) samples (N, channels); method 'gmm', 'mahalanobis' or 'kmeans'; the "
                   "threshold is threshold_quantile of the training scores times threshold_margin.")
       .def("score", &Score, py::arg("samples"), py::arg("num_threads") = 0,
@@ -117,8 +117,8 @@ void BindOutliers(py::module_& m) {
           },
           py::arg("path"), "Reads a model written by save() or `voxfuse imu-outliers`.")
       .def("__repr__", [](const vo::Detector& d) {
-        return "OutlierDetector(method='" + vo::MethodName(d.method) + "', window=" + std::to_string(d.features.window) +
-               ", threshold=" + std::to_string(d.threshold) + ")";
+        return "OutlierDetector(method='" + vo::MethodName(d.method) +
+               "', window=" + std::to_string(d.features.window) + ", threshold=" + std::to_string(d.threshold) + ")";
       });
 
   m.def(

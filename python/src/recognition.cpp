@@ -58,8 +58,9 @@ std::vector<vr::Instance> Detect(const py::handle& scene_obj, const py::handle& 
 
 void BindRecognition(py::module_& m) {
   py::class_<vr::Instance>(m, "Instance", "One detected instance of a part.")
-      .def_property_readonly("T_scene_model", [](const vr::Instance& i) { return PoseToArray(i.T_scene_model); },
-                             "4x4 pose mapping model points into the scene frame")
+      .def_property_readonly(
+          "T_scene_model", [](const vr::Instance& i) { return PoseToArray(i.T_scene_model); },
+          "4x4 pose mapping model points into the scene frame")
       .def_readonly("score", &vr::Instance::score, "mean |SDF| (map) or mean truncated NN distance (cloud) [m]")
       .def_readonly("surface_fraction", &vr::Instance::surface_fraction, "model points near the scene surface")
       .def_readonly("free_space_fraction", &vr::Instance::free_space_fraction,
@@ -69,8 +70,7 @@ void BindRecognition(py::module_& m) {
       .def_readonly("verified", &vr::Instance::verified, "passes the verification thresholds")
       .def("__repr__", [](const vr::Instance& i) {
         return std::string("Instance(verified=") + (i.verified ? "True" : "False") +
-               ", score=" + std::to_string(i.score) + ", surface_fraction=" + std::to_string(i.surface_fraction) +
-               ")";
+               ", score=" + std::to_string(i.score) + ", surface_fraction=" + std::to_string(i.surface_fraction) + ")";
       });
 
   m.def("detect_part", &Detect, py::arg("scene"), py::arg("model"), py::arg("resolution") = py::none(),

@@ -53,8 +53,8 @@ py::tuple Register(const py::handle& source_obj, const py::handle& target_obj, c
                    const py::handle& T_init_obj, double max_dist, double final_dist, int max_iterations,
                    double source_voxel, const std::optional<double>& target_voxel, double min_range,
                    double normal_radius, int normal_k, const std::string& plane_objective, double translation_eps,
-                   double rotation_eps, const std::optional<std::string>& kernel, const std::optional<double>& kernel_scale,
-                   double resolution, std::uint64_t seed, int num_threads) {
+                   double rotation_eps, const std::optional<std::string>& kernel,
+                   const std::optional<double>& kernel_scale, double resolution, std::uint64_t seed, int num_threads) {
   PointCloud source_storage;
   const PointCloud& source = CloudFromObject(source_obj, source_storage, "source");
   const Pose T_init = PoseFromObject(T_init_obj, "T_init");
@@ -115,8 +115,9 @@ py::tuple Register(const py::handle& source_obj, const py::handle& target_obj, c
 
 void BindRegistration(py::module_& m) {
   py::class_<RegistrationResult>(m, "RegistrationInfo", "How a registration went (the pose is returned beside it).")
-      .def_property_readonly("T", [](const RegistrationResult& r) { return PoseToArray(r.T_target_source); },
-                             "the estimated 4x4 T_target_source (T_world_source for point-to-SDF)")
+      .def_property_readonly(
+          "T", [](const RegistrationResult& r) { return PoseToArray(r.T_target_source); },
+          "the estimated 4x4 T_target_source (T_world_source for point-to-SDF)")
       .def_readonly("iterations", &RegistrationResult::iterations, "Gauss-Newton steps, all stages together")
       .def_readonly("converged", &RegistrationResult::converged)
       .def_readonly("points_used", &RegistrationResult::points_used, "points in the final linearisation")
@@ -169,8 +170,8 @@ void BindRegistration(py::module_& m) {
         PointCloud storage;
         const PointCloud& cloud = CloudFromObject(points, storage, "points");
         const Pose T = PoseFromObject(T_init, "T_init");
-        const SdfRegistrationConfig c = SdfConfig(max_iterations, kernel, kernel_scale, min_weight, max_abs_sdf,
-                                                  levels, translation_eps, rotation_eps, num_threads);
+        const SdfRegistrationConfig c = SdfConfig(max_iterations, kernel, kernel_scale, min_weight, max_abs_sdf, levels,
+                                                  translation_eps, rotation_eps, num_threads);
         RegistrationResult r;
         {
           py::gil_scoped_release release;
@@ -232,8 +233,7 @@ void BindRegistration(py::module_& m) {
           if (!a || a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4)
             throw py::value_error(std::string(name) + " must have shape (N, 4, 4)");
           std::vector<Pose> poses;
-          for (py::ssize_t i = 0; i < a.shape(0); ++i)
-            poses.push_back(PoseFromObject(py::array(a[py::int_(i)]), name));
+          for (py::ssize_t i = 0; i < a.shape(0); ++i) poses.push_back(PoseFromObject(py::array(a[py::int_(i)]), name));
           return poses;
         };
         const TrajectoryErrors e =

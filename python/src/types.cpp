@@ -17,8 +17,7 @@ void BindTypes(py::module_& m) {
            }),
            py::arg("width"), py::arg("height"), py::arg("fx"), py::arg("fy"), py::arg("cx"), py::arg("cy"))
       .def_static(
-          "from_K",
-          [](const py::handle& K, int width, int height) { return CameraFromK(K, width, height); },
+          "from_K", [](const py::handle& K, int width, int height) { return CameraFromK(K, width, height); },
           py::arg("K"), py::arg("width"), py::arg("height"),
           "Camera of a 3x3 intrinsic matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew).")
       .def_readwrite("width", &PinholeCamera::width)
@@ -117,9 +116,11 @@ void BindTypes(py::module_& m) {
           "4x4 sensor pose in the cloud's frame (PCD VIEWPOINT), or None")
       .def("__len__", &PointCloud::size)
       .def(
-          "transformed", [](const PointCloud& c, const py::handle& T) { return Transformed(c, PoseFromObject(T, "T")); },
-          py::arg("T"), "A new cloud with every point (and normal) mapped by the 4x4 transform T.")
-      .def("copy", [](const PointCloud& c) { return c; }, "A deep copy.")
+          "transformed",
+          [](const PointCloud& c, const py::handle& T) { return Transformed(c, PoseFromObject(T, "T")); }, py::arg("T"),
+          "A new cloud with every point (and normal) mapped by the 4x4 transform T.")
+      .def(
+          "copy", [](const PointCloud& c) { return c; }, "A deep copy.")
       .def("__repr__", [](const PointCloud& c) {
         return "PointCloud(" + std::to_string(c.size()) + " points" + (c.HasNormals() ? ", normals" : "") +
                (c.colors.empty() ? "" : ", colors") + ")";

@@ -171,26 +171,30 @@ void BindVolume(py::module_& m) {
       .def("prune_below_weight", &Volume::PruneBelowWeight, py::arg("min_weight"),
            "Forgets voxels observed with weight below min_weight.")
       .def(
-          "world_to_index", [](const Volume& v, const py::handle& p) {
+          "world_to_index",
+          [](const Volume& v, const py::handle& p) {
             const Eigen::Vector3d q = v.WorldToIndex(Vector3FromObject(p, "p_world"));
             return OwningArray(std::vector<double>{q.x(), q.y(), q.z()}, {3});
           },
           py::arg("p_world"), "Continuous index coordinates of a world point (voxel centres are integers).")
       .def(
-          "save", [](const Volume& v, const std::string& path) {
+          "save",
+          [](const Volume& v, const std::string& path) {
             py::gil_scoped_release release;
             io::SaveVolume(v, path);
           },
           py::arg("path"), "Writes the map as an OpenVDB .vdb file (atomically; bit-exact).")
       .def_static(
-          "load", [](const std::string& path) {
+          "load",
+          [](const std::string& path) {
             py::gil_scoped_release release;
             return io::LoadVolume(path);
           },
           py::arg("path"), "Reads a .vdb map written by save().")
       .def("__repr__", [](const Volume& v) {
-        return "Volume(voxel_size=" + std::to_string(v.voxel_size_m()) + ", truncation=" +
-               std::to_string(v.truncation_m()) + ", active_voxels=" + std::to_string(v.ActiveVoxelCount()) + ")";
+        return "Volume(voxel_size=" + std::to_string(v.voxel_size_m()) +
+               ", truncation=" + std::to_string(v.truncation_m()) +
+               ", active_voxels=" + std::to_string(v.ActiveVoxelCount()) + ")";
       });
 
   m.def(
@@ -223,14 +227,14 @@ void BindVolume(py::module_& m) {
       },
       py::arg("path"), "Metadata of a .vdb map without reading its voxels (a dict).");
 
-  m.def("extract_mesh", &Mesh, py::arg("volume"), py::arg("min_weight") = 0.0f,
-        py::arg("max_jump_truncations") = 1.5f, py::arg("normals") = false, py::arg("num_threads") = 0,
+  m.def("extract_mesh", &Mesh, py::arg("volume"), py::arg("min_weight") = 0.0f, py::arg("max_jump_truncations") = 1.5f,
+        py::arg("normals") = false, py::arg("num_threads") = 0,
         "Zero level set by marching cubes: (vertices (V, 3) float64 [m], triangles (T, 3) int32), plus vertex "
         "normals (V, 3) float64 when normals=True. Triangles face free space. No copy: the arrays own the C++ "
         "buffers.");
-  m.def("raycast", &RaycastBinding, py::arg("volume"), py::arg("K"), py::arg("T_world_camera"),
-        py::arg("width") = 0, py::arg("height") = 0, py::arg("min_depth") = 0.1, py::arg("max_depth") = 10.0,
-        py::arg("min_weight") = 0.0f, py::arg("step_fraction") = 0.8, py::arg("num_threads") = 0,
+  m.def("raycast", &RaycastBinding, py::arg("volume"), py::arg("K"), py::arg("T_world_camera"), py::arg("width") = 0,
+        py::arg("height") = 0, py::arg("min_depth") = 0.1, py::arg("max_depth") = 10.0, py::arg("min_weight") = 0.0f,
+        py::arg("step_fraction") = 0.8, py::arg("num_threads") = 0,
         "Renders the volume from a pinhole camera (3x3 K with width/height, or a PinholeCamera): (depth (H, W) "
         "float32 z-depth [m], 0 = no hit; normals (H, W, 3) float32 in the camera frame).");
   m.def("shade_normals", &Shade, py::arg("depth"), py::arg("normals"),
@@ -238,8 +242,8 @@ void BindVolume(py::module_& m) {
   m.def(
       "look_at",
       [](const py::handle& eye, const py::handle& target, const py::handle& up) {
-        return PoseToArray(LookAt(Vector3FromObject(eye, "eye"), Vector3FromObject(target, "target"),
-                                  Vector3FromObject(up, "up")));
+        return PoseToArray(
+            LookAt(Vector3FromObject(eye, "eye"), Vector3FromObject(target, "target"), Vector3FromObject(up, "up")));
       },
       py::arg("eye"), py::arg("target"), py::arg("up") = py::make_tuple(0.0, 0.0, 1.0),
       "4x4 T_world_camera at eye looking at target, image up as close to `up` as possible.");

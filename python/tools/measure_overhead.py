@@ -66,8 +66,8 @@ def main():
         r = cli_json(args.cli, "register", "--source", pair / "251371071.pcd", "--target", pair / "251370668.pcd",
                      "--lidar", "--threads", args.threads)
         cpp_best = min(cpp_best, r["seconds"])
-    print(f"register {len(source)} -> {len(target)} points: python {py_best * 1e3:.1f} ms, C++ {cpp_best * 1e3:.1f} ms, "
-          f"overhead {100 * (py_best / cpp_best - 1):+.1f} %")
+    print(f"register {len(source)} -> {len(target)} points: python {py_best * 1e3:.1f} ms, "
+          f"C++ {cpp_best * 1e3:.1f} ms, overhead {100 * (py_best / cpp_best - 1):+.1f} %")
 
 
 if __name__ == "__main__":

@@ -53,6 +53,7 @@ def test_dem_matches_the_cli_geotiff(dem, las_file, tmp_path):
     assert np.array_equal(band == tif["nodata"], ~observed)
     # The GeoTIFF stores float32 of the same double elevation.
     assert np.array_equal(band[observed], elevation[observed].astype(np.float32))
+    assert report["cells"] == len(dem) and (report["height"], report["width"]) == elevation.shape
     raster = dem.raster()
     assert np.array_equal(raster.elevation, band)
 
