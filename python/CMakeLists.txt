@@ -2,7 +2,7 @@
 # importable package in the build tree (<build>/python/voxfuse: PYTHONPATH=<build>/python) and installed to
 # <prefix>/${VOXFUSE_PYTHON_INSTALL_DIR}/voxfuse (PYTHONPATH=<prefix>/${VOXFUSE_PYTHON_INSTALL_DIR}).
 set(VOXFUSE_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE STRING
-    "Where the voxfuse Python package is installed, relative to the prefix (on Debian's sys.path under /usr)")
+    "Where the voxfuse Python package goes, relative to the prefix (Debian's sys.path: /usr/lib/python3/dist-packages)")
 
 file(GLOB python_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(voxfuse_python MODULE ${python_sources})
