@@ -1,0 +1,305 @@
+"""Maps larger than one machine on Dask: DEM tiles (GeoTIFF + GDAL VRT) and TSDF tiles (.vdb + mesh + index).
+
+DEM (dem_tiles):
+
+    from distributed import Client, LocalCluster
+    import voxfuse.distributed as vd
+    with Client(LocalCluster(n_workers=2, threads_per_worker=1)) as client:
+        index = vd.dem_tiles(client, ["a.laz", "b.laz"], cell_size=1.0, tile_cells=1024, out_dir="dem")
+
+The map is cut into square tiles of tile_cells x tile_cells cells on one global grid (one origin for every
+tile). Each task reads the LAS/LAZ files whose header bounds overlap its tile, keeps the points whose cell lies
+in the tile (the same floor((p + t) / c) the C++ integrator computes, so every point lands in exactly one tile),
+fuses them in file order with the C++ engine and writes dem_<a>_<b>.tif (band 1 elevation, band 2 variance)
+and dem_<a>_<b>.vdb (lossless layers). A cell depends only on its own points, in their order, so the tiles
+equal the single-machine DEM of the same files cell for cell and need no halo. Outputs are written under a
+temporary name and renamed, so a task that Dask retries never leaves a partial file. The client then writes
+index.json and dem.vrt (a mosaic GDAL reads as one raster).
+
+Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
+input should itself be tiled, as surveys are.
+
+TSDF (tsdf_tiles): a lidar log (scan files + T_world_sensor poses) fused into tiles of tile_leaves^3 OpenVDB
+leaves. A first pass (one task per scan) finds the tiles each scan's returns reach; then each tile's task fuses,
+in log order, the returns within a halo of its core box: truncation + 2 voxel diagonals + a voxel, so every ray
+that updates a voxel of the core, or of the one-voxel ring around it, is fused. IntegrateScan applies each
+leaf's rays in scan order, so those voxels equal the single-volume ones exactly. Each task writes
+tsdf_<a>_<b>_<c>.vdb (core plus halo; the index gives the exact core box) and mesh_<a>_<b>_<c>.ply holding
+the triangles whose centroid lies in the core box, so the tiles' meshes meet without gaps or overlaps.
+"""
+
+import json
+import math
+import os
+import struct
+
+import numpy as np
+
+from . import _voxfuse as _vf
+
+
+def las_bounds(path):
+    """(min xyz, max xyz) from a LAS/LAZ header (public header block bytes 179-226), without reading points."""
+    with open(path, "rb") as f:
+        head = f.read(227)
+    if len(head) < 227 or head[:4] != b"LASF":
+        raise _vf.Error(f"{path}: not a LAS/LAZ file (no LASF signature)")
+    max_x, min_x, max_y, min_y, max_z, min_z = struct.unpack_from("<6d", head, 179)
+    return np.array([min_x, min_y, min_z]), np.array([max_x, max_y, max_z])
+
+
+def grid_origin(files, cell_size):
+    """The global origin of a tiling: the files' minimum snapped down to the cell size in x, y, a metre in z."""
+    lo = np.min([las_bounds(f)[0] for f in files], axis=0)
+    return np.array([math.floor(lo[0] / cell_size) * cell_size, math.floor(lo[1] / cell_size) * cell_size,
+                     math.floor(lo[2])])
+
+
+def _cell_keys(las, origin, cell_size):
+    # As IntegrateCloud: local = R p + (t - origin) with R = I, then floor(local * (1 / cell)).
+    t = las.origin - origin
+    inv = 1.0 / cell_size
+    local = las.points + t
+    return np.floor(local[:, 0] * inv), np.floor(local[:, 1] * inv)
+
+
+def _write_atomically(path, write):
+    tmp = f"{path}.tmp-{os.getpid()}-{id(write)}{os.path.splitext(path)[1]}"
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _write_text(path, text):
+    with open(path, "w") as f:
+        f.write(text)
+
+
+def _dem_tile(files, origin, cell_size, tile, tile_cells, out_dir, classification, epsg):
+    a, b = tile
+    i0, j0 = a * tile_cells, b * tile_cells
+    dem = _vf.ElevationMap(cell_size, origin)
+    for path in files:
+        las = _vf.read_las(path)
+        fi, fj = _cell_keys(las, origin, cell_size)
+        keep = (fi >= i0) & (fi < i0 + tile_cells) & (fj >= j0) & (fj < j0 + tile_cells)
+        if classification is not None:
+            keep &= las.classification == classification
+        if not keep.any():
+            continue
+        T = np.eye(4)
+        T[:3, 3] = las.origin
+        dem.integrate(np.ascontiguousarray(las.points[keep]), T)
+    if len(dem) == 0:
+        return None
+    name = f"dem_{a}_{b}"
+    _write_atomically(os.path.join(out_dir, name + ".tif"), lambda p: dem.write_geotiff(p, epsg))
+    _write_atomically(os.path.join(out_dir, name + ".vdb"), dem.save)
+    layers = dem.layers()
+    raster = dem.raster(epsg)
+    return {"tile": [a, b], "geotiff": name + ".tif", "vdb": name + ".vdb", "cells": len(dem),
+            "width": int(raster.elevation.shape[1]), "height": int(raster.elevation.shape[0]),
+            "top_left_x": raster.top_left_x, "top_left_y": raster.top_left_y,
+            "min_elevation": raster.min_elevation, "max_elevation": raster.max_elevation,
+            "units": layers["units"]}
+
+
+def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None, epsg=0, origin=None):
+    """Builds the DEM of `files` as tiles on the Dask `client` (a distributed.Client); returns the index dict.
+
+    cell_size: cell edge in the files' horizontal unit; tile_cells: tile edge in cells; origin: the global grid
+    origin (default grid_origin(files, cell_size)); classification: keep one ASPRS class (2 = ground).
+    Writes out_dir/dem_<a>_<b>.tif and .vdb per non-empty tile, out_dir/index.json and out_dir/dem.vrt.
+    """
+    files = [os.path.abspath(f) for f in files]
+    if not files:
+        raise ValueError("dem_tiles: no input files")
+    if not (cell_size > 0) or tile_cells < 1:
+        raise ValueError("dem_tiles: cell_size must be positive and tile_cells >= 1")
+    os.makedirs(out_dir, exist_ok=True)
+    origin = grid_origin(files, cell_size) if origin is None else np.asarray(origin, float)
+    bounds = [las_bounds(f) for f in files]
+    lo = np.min([b[0] for b in bounds], axis=0)
+    hi = np.max([b[1] for b in bounds], axis=0)
+    span = tile_cells * cell_size
+    # Tiles overlapping the files' extent; a file goes to a tile when its header box, widened by a cell for the
+    # header's rounding, overlaps the tile.
+    a_range = range(math.floor((lo[0] - origin[0]) / span) - 1, math.floor((hi[0] - origin[0]) / span) + 1)
+    b_range = range(math.floor((lo[1] - origin[1]) / span) - 1, math.floor((hi[1] - origin[1]) / span) + 1)
+    futures = []
+    for a in a_range:
+        for b in b_range:
+            x0, y0 = origin[0] + a * span - cell_size, origin[1] + b * span - cell_size
+            x1, y1 = x0 + span + 2 * cell_size, y0 + span + 2 * cell_size
+            mine = [f for f, (blo, bhi) in zip(files, bounds)
+                    if blo[0] <= x1 and bhi[0] >= x0 and blo[1] <= y1 and bhi[1] >= y0]
+            if mine:
+                futures.append(client.submit(_dem_tile, mine, origin, cell_size, (a, b), tile_cells,
+                                             os.path.abspath(out_dir), classification, epsg,
+                                             key=f"voxfuse-dem-tile-{a}-{b}-{os.path.abspath(out_dir)}", retries=2))
+    tiles = [t for t in client.gather(futures) if t is not None]
+    index = {"format": "voxfuse-dem-tiles 1", "cell_size": cell_size, "tile_cells": tile_cells,
+             "origin": [float(v) for v in origin], "epsg": epsg, "files": files, "tiles": tiles}
+    _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
+    if tiles:
+        _write_atomically(os.path.join(out_dir, "dem.vrt"), lambda p: _write_text(p, _vrt(index)))
+    return index
+
+
+def _vrt(index):
+    """A GDAL VRT mosaic of the tiles: every tile is a SimpleSource placed by its top-left corner."""
+    c = index["cell_size"]
+    tiles = index["tiles"]
+    x0 = min(t["top_left_x"] for t in tiles)
+    y0 = max(t["top_left_y"] for t in tiles)
+    width = max(round((t["top_left_x"] - x0) / c) + t["width"] for t in tiles)
+    height = max(round((y0 - t["top_left_y"]) / c) + t["height"] for t in tiles)
+    srs = f"  <SRS>EPSG:{index['epsg']}</SRS>\n" if index["epsg"] else ""
+    out = [f'<VRTDataset rasterXSize="{width}" rasterYSize="{height}">\n{srs}'
+           f"  <GeoTransform>{x0!r}, {c!r}, 0, {y0!r}, 0, {-c!r}</GeoTransform>\n"]
+    for band, name in ((1, "elevation"), (2, "variance")):
+        out.append(f'  <VRTRasterBand dataType="Float32" band="{band}">\n    <Description>{name}</Description>\n'
+                   "    <NoDataValue>-9999</NoDataValue>\n")
+        for t in tiles:
+            dx, dy = round((t["top_left_x"] - x0) / c), round((y0 - t["top_left_y"]) / c)
+            out.append(f'    <SimpleSource>\n      <SourceFilename relativeToVRT="1">{t["geotiff"]}</SourceFilename>\n'
+                       f"      <SourceBand>{band}</SourceBand>\n"
+                       f'      <SrcRect xOff="0" yOff="0" xSize="{t["width"]}" ySize="{t["height"]}"/>\n'
+                       f'      <DstRect xOff="{dx}" yOff="{dy}" xSize="{t["width"]}" ySize="{t["height"]}"/>\n'
+                       "    </SimpleSource>\n")
+        out.append("  </VRTRasterBand>\n")
+    out.append("</VRTDataset>\n")
+    return "".join(out)
+
+
+def mosaic(index, out_dir):
+    """The tiles' elevation band assembled into one north-up float32 array (nodata -9999) and its top-left
+    corner (x, y): what dem.vrt shows, without GDAL."""
+    c = index["cell_size"]
+    tiles = index["tiles"]
+    x0 = min(t["top_left_x"] for t in tiles)
+    y0 = max(t["top_left_y"] for t in tiles)
+    width = max(round((t["top_left_x"] - x0) / c) + t["width"] for t in tiles)
+    height = max(round((y0 - t["top_left_y"]) / c) + t["height"] for t in tiles)
+    out = np.full((height, width), -9999.0, np.float32)
+    for t in tiles:
+        band = _vf.read_geotiff(os.path.join(out_dir, t["geotiff"]))["bands"][0]
+        dx, dy = round((t["top_left_x"] - x0) / c), round((y0 - t["top_left_y"]) / c)
+        view = out[dy:dy + t["height"], dx:dx + t["width"]]
+        view[band != -9999.0] = band[band != -9999.0]
+    return out, (x0, y0)
+
+
+def tsdf_halo(voxel_size, truncation):
+    """Routing halo [m]: a return updates voxels within truncation along its ray plus its 8 interpolation voxels
+    (within a voxel diagonal); 2 diagonals and a voxel more keep the one-voxel ring around a core exact too."""
+    return truncation + 2.0 * math.sqrt(3.0) * voxel_size + voxel_size
+
+
+def _world(cloud_points, T):
+    T = np.asarray(T, float)
+    return cloud_points @ T[:3, :3].T + T[:3, 3]
+
+
+def _in_range(points, min_range, max_range):
+    r = np.linalg.norm(points, axis=1)
+    # A small margin: the C++ integrator applies the exact limits; routing must only not lose a return.
+    return np.isfinite(r) & (r >= min_range * (1 - 1e-9)) & (r <= max_range * (1 + 1e-9))
+
+
+def _scan_tiles(path, T, voxel_size, tile_voxels, halo, min_range, max_range):
+    cloud = _vf.read_point_cloud(path)
+    p = cloud.points[_in_range(cloud.points, min_range, max_range)]
+    if len(p) == 0:
+        return []
+    w = _world(p, T)
+    span = tile_voxels * voxel_size
+    # Core of tile a along an axis: voxels [a N, (a + 1) N), i.e. world [(a N - 1/2) v, ((a + 1) N - 1/2) v).
+    lo = np.floor((w + 0.5 * voxel_size - halo) / span).astype(np.int64)
+    hi = np.floor((w + 0.5 * voxel_size + halo) / span).astype(np.int64)
+    keys = set()
+    for dx in range(int((hi - lo)[:, 0].max()) + 1):
+        for dy in range(int((hi - lo)[:, 1].max()) + 1):
+            for dz in range(int((hi - lo)[:, 2].max()) + 1):
+                k = lo + [dx, dy, dz]
+                ok = np.all(k <= hi, axis=1)
+                keys.update(map(tuple, np.unique(k[ok], axis=0).tolist()))
+    return sorted(keys)
+
+
+def _core_box(tile, tile_voxels, voxel_size):
+    t = np.asarray(tile, float)
+    return (t * tile_voxels - 0.5) * voxel_size, ((t + 1) * tile_voxels - 0.5) * voxel_size
+
+
+def _tsdf_tile(tile, scans, voxel_size, truncation, tile_voxels, halo, min_range, max_range, out_dir):
+    vol = _vf.Volume(voxel_size, truncation)
+    lo, hi = _core_box(tile, tile_voxels, voxel_size)
+    for path, T in scans:
+        cloud = _vf.read_point_cloud(path)
+        w = _world(cloud.points, T)
+        keep = np.all((w >= lo - halo) & (w < hi + halo), axis=1)
+        if keep.any():
+            _vf.integrate_scan(vol, np.ascontiguousarray(cloud.points[keep]), T, min_range=min_range,
+                               max_range=max_range)
+    if vol.active_voxel_count == 0:
+        return None
+    name = "_".join(str(int(k)) for k in tile)
+    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
+    vertices, triangles = _vf.extract_mesh(vol)
+    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
+    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
+    ijk, _, _ = vol.voxels()
+    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
+    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
+            "core_index_min": [int(k) * tile_voxels for k in tile],
+            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
+            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles))}
+
+
+def core_triangles(vertices, triangles, lo, hi):
+    """The triangles whose centroid lies in the half-open box [lo, hi), with their vertices re-indexed."""
+    if len(triangles) == 0:
+        return vertices[:0], triangles
+    centroid = vertices[triangles].mean(axis=1)
+    keep = np.all((centroid >= lo) & (centroid < hi), axis=1)
+    used, inverse = np.unique(triangles[keep], return_inverse=True)
+    return np.ascontiguousarray(vertices[used]), inverse.reshape(-1, 3).astype(np.int32)
+
+
+def tsdf_tiles(client, scan_paths, poses, voxel_size, truncation, tile_leaves, out_dir, min_range=0.5,
+               max_range=100.0):
+    """Fuses a lidar log into TSDF tiles on the Dask `client`; returns the index dict (also out_dir/index.json).
+
+    scan_paths: scan files (.pcd, .ply, .bin, .las; points in the sensor frame); poses: (N, 4, 4) T_world_sensor;
+    tile_leaves: tile edge in 8^3 leaves (the core is tile_leaves * 8 voxels on each axis, leaf aligned).
+    """
+    poses = np.asarray(poses, float)
+    if len(scan_paths) == 0 or poses.shape != (len(scan_paths), 4, 4):
+        raise ValueError("tsdf_tiles: give one 4x4 pose per scan (and at least one scan)")
+    if tile_leaves < 1:
+        raise ValueError("tsdf_tiles: tile_leaves must be >= 1")
+    out_dir = os.path.abspath(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    scan_paths = [os.path.abspath(p) for p in scan_paths]
+    tile_voxels = 8 * tile_leaves
+    halo = tsdf_halo(voxel_size, truncation)
+    touched = client.gather([client.submit(_scan_tiles, p, T, voxel_size, tile_voxels, halo, min_range, max_range,
+                                           key=f"voxfuse-scan-tiles-{k}-{out_dir}", retries=2)
+                             for k, (p, T) in enumerate(zip(scan_paths, poses))])
+    by_tile = {}
+    for k, keys in enumerate(touched):  # in log order, so each tile fuses its scans in log order
+        for key in keys:
+            by_tile.setdefault(key, []).append((scan_paths[k], poses[k]))
+    futures = [client.submit(_tsdf_tile, key, scans, voxel_size, truncation, tile_voxels, halo, min_range,
+                             max_range, out_dir, key=f"voxfuse-tsdf-tile-{'-'.join(map(str, key))}-{out_dir}",
+                             retries=2)
+               for key, scans in sorted(by_tile.items())]
+    tiles = [t for t in client.gather(futures) if t is not None]
+    index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
+             "tile_leaves": tile_leaves, "halo_m": halo, "scans": scan_paths, "tiles": tiles}
+    _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
+    return index

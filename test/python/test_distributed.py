@@ -1,0 +1,151 @@
+"""voxfuse.distributed: the tiled DEM on a 2-worker Dask LocalCluster equals the single-machine DEM cell for cell."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import voxfuse
+from conftest import data_path
+
+distributed = pytest.importorskip("distributed")
+import voxfuse.distributed as vd  # noqa: E402
+
+CELL = 0.5
+TILE = 24  # 12 m tiles over the 60 m x 40 m patch: 5 x 4 tiles, seams through dense ground
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """The real LAS 1.4 tile split into two files (even and odd points), as two overlapping survey strips."""
+    las = voxfuse.read_las(str(data_path("aerial_lidar_las/file_with_both_wkt_and_geotiff_vlrs.las")))
+    d = tmp_path_factory.mktemp("strips")
+    files = []
+    for k in range(2):
+        path = d / f"strip{k}.las"
+        voxfuse.write_las(str(path), las.xyz[k::2], scale=0.001)
+        files.append(str(path))
+    return files
+
+
+@pytest.fixture(scope="module")
+def client():
+    # Threads, not processes, to keep the test fast: the C++ calls release the GIL, so the 2 workers run at once.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as c:
+        with distributed.Client(c) as cl:
+            yield cl
+
+
+def reference(files, origin):
+    dem = voxfuse.ElevationMap(CELL, origin)
+    for path in files:
+        las = voxfuse.read_las(path)
+        T = np.eye(4)
+        T[:3, 3] = las.origin
+        dem.integrate(las.points, T)
+    return dem
+
+
+def test_tiled_dem_equals_single_machine(inputs, client, tmp_path):
+    index = vd.dem_tiles(client, inputs, CELL, TILE, str(tmp_path))
+    assert len(index["tiles"]) >= 12  # several seams in both directions
+    on_disk = json.loads((tmp_path / "index.json").read_text())
+    assert on_disk["tiles"] == index["tiles"]
+    ref = reference(inputs, index["origin"])
+    assert sum(t["cells"] for t in index["tiles"]) == len(ref)  # every cell in exactly one tile
+    layers = ref.layers()
+    mosaic, (x0, y0) = vd.mosaic(index, str(tmp_path))
+    assert (x0, y0) == (layers["top_left_x"], layers["top_left_y"])
+    expect = np.where(layers["count"] > 0, layers["elevation"], -9999.0).astype(np.float32)
+    assert np.array_equal(mosaic, expect)  # cell for cell, seams included
+    # Each tile's lossless .vdb holds exactly the reference's cells of that tile.
+    t = index["tiles"][0]
+    tile_map = voxfuse.ElevationMap.load(str(tmp_path / t["vdb"]))
+    cells, ref_cells = tile_map.cells(), ref.cells()
+    ref_key = {(i, j): q for q, (i, j) in enumerate(zip(ref_cells["i"], ref_cells["j"]))}
+    for q in range(len(tile_map)):
+        r = ref_key[(cells["i"][q], cells["j"][q])]
+        assert cells["mean"][q] == ref_cells["mean"][r] and cells["count"][q] == ref_cells["count"][r]
+    assert not list(tmp_path.glob("*.tmp-*"))  # no temporary left behind
+
+
+def test_vrt_reads_as_one_raster_in_gdal(inputs, client, tmp_path):
+    if shutil.which("gdal_translate") is None:
+        pytest.skip("gdal_translate (gdal-bin) not installed")
+    index = vd.dem_tiles(client, inputs, CELL, TILE, str(tmp_path))
+    subprocess.run(["gdal_translate", "-q", str(tmp_path / "dem.vrt"), str(tmp_path / "mosaic.tif")], check=True)
+    tif = voxfuse.read_geotiff(str(tmp_path / "mosaic.tif"))
+    mosaic, (x0, y0) = vd.mosaic(index, str(tmp_path))
+    assert np.array_equal(tif["bands"][0], mosaic)
+    assert tif["geotransform"][0] == x0 and tif["geotransform"][3] == y0
+
+
+def test_errors(tmp_path, client):
+    with pytest.raises(ValueError, match="no input"):
+        vd.dem_tiles(client, [], CELL, TILE, str(tmp_path))
+    bad = tmp_path / "bad.las"
+    bad.write_bytes(b"x" * 300)
+    with pytest.raises(voxfuse.Error, match="bad.las"):
+        vd.dem_tiles(client, [str(bad)], CELL, TILE, str(tmp_path))
+
+
+VOXEL, TRUNC, LEAVES = 0.25, 0.75, 8  # 16 m tiles over the ~100 m lidar pair
+
+
+@pytest.fixture(scope="module")
+def lidar_log():
+    d = data_path("lidar_pair_fast_gicp")
+    paths = [str(d / "251370668.pcd"), str(d / "251371071.pcd")]
+    poses = np.stack([np.eye(4), voxfuse.read_pose_matrix(str(d / "relative.txt"))])
+    single = voxfuse.Volume(VOXEL, TRUNC)
+    for path, T in zip(paths, poses):
+        voxfuse.integrate_scan(single, voxfuse.read_point_cloud(path).points, T, min_range=1.5)
+    return paths, poses, single
+
+
+def test_tiled_tsdf_equals_single_volume(lidar_log, client, tmp_path):
+    paths, poses, single = lidar_log
+    index = vd.tsdf_tiles(client, paths, poses, VOXEL, TRUNC, LEAVES, str(tmp_path), min_range=1.5)
+    assert len(index["tiles"]) >= 8
+    ijk, sdf, weight = single.voxels()
+    key = {tuple(v): q for q, v in enumerate(ijk.tolist())}
+    total = 0
+    for t in index["tiles"]:
+        tile = voxfuse.load(str(tmp_path / t["vdb"]))
+        tijk, tsdf, tweight = tile.voxels()
+        lo, hi = np.array(t["core_index_min"]), np.array(t["core_index_max"])
+        core = np.all((tijk >= lo) & (tijk <= hi), axis=1)
+        total += core.sum()
+        rows = np.array([key[tuple(v)] for v in tijk[core].tolist()], dtype=np.int64)
+        # Every core voxel of a tile is the single volume's voxel, bit for bit.
+        assert np.array_equal(tsdf[core], sdf[rows]) and np.array_equal(tweight[core], weight[rows])
+    assert total == len(sdf)  # and the cores together hold every voxel once
+
+    # The tiles' meshes are the single volume's mesh cut along the core boxes: same triangles, no seam.
+    v, t = voxfuse.extract_mesh(single)
+    def rows_sorted(a):
+        return a[np.lexsort(a.T[::-1])]
+
+    expect = rows_sorted(v[t].reshape(-1, 9))
+    parts = []
+    for tile in index["tiles"]:
+        tv, tt = voxfuse.read_mesh(str(tmp_path / tile["mesh"]))
+        parts.append(tv[tt].reshape(-1, 9))
+    got = rows_sorted(np.concatenate(parts))
+    assert got.shape == expect.shape
+    assert np.array_equal(got, rows_sorted(expect.astype(np.float32).astype(np.float64)))  # .ply: float32
+
+
+def test_example_script(inputs, tmp_path):
+    import os
+    import sys
+
+    examples = os.environ.get("VOXFUSE_EXAMPLES_DIR", os.path.join(os.path.dirname(__file__), "../../examples/python"))
+    command = [sys.executable, os.path.join(examples, "dem_tiles_dask.py"), *inputs, "--cell", CELL, "--tile-cells",
+               TILE, "--out", tmp_path, "--workers", 2, "--threads"]
+    done = subprocess.run(list(map(str, command)), capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    index = json.loads((tmp_path / "index.json").read_text())
+    assert len(index["tiles"]) >= 12 and (tmp_path / "dem.vrt").exists()
