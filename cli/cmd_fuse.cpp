@@ -61,7 +61,7 @@ void OverridePoses(io::DepthLog& log, const fs::path& file) {
   }
 }
 
-void FuseDepth(const io::DepthLog& log, Volume& volume, const DepthIntegrationConfig& config,
+void FuseDepth(const fs::path& log_dir, const io::DepthLog& log, Volume& volume, const DepthIntegrationConfig& config,
                const std::vector<size_t>& ids, FuseTotals& totals) {
   ProgressBar bar("fuse", ids.size());
   std::vector<size_t> used;
@@ -80,7 +80,7 @@ void FuseDepth(const io::DepthLog& log, Volume& volume, const DepthIntegrationCo
     bar.Update(n + 1);
   }
   bar.Finish();
-  Require(!used.empty(), "fuse: no frame of the log has a pose");
+  Require(!used.empty(), log_dir.string() + ": no frame of the log has a finite pose");
   if (totals.frames_without_pose > 0)
     std::cerr << "fuse: skipped " << totals.frames_without_pose
               << " frame(s) without a pose (missing or non-finite pose file)\n";
@@ -133,6 +133,7 @@ int Run(const std::vector<std::string>& raw) {
   const double voxel = args.GetPositive("voxel");
   const double trunc = args.Has("trunc") ? args.GetPositive("trunc") : 3.0 * voxel;
   if (trunc < voxel) throw UsageError("--trunc must be at least --voxel");
+  if (!(voxel > 1e-5 && voxel < 1e3)) throw UsageError("--voxel must be in (1e-5, 1e3) m, got " + args.Get("voxel"));
   const fs::path out = args.Get("out");
   const long threads = args.GetInt("threads");
   const long stride = args.GetInt("stride");
@@ -160,7 +161,7 @@ int Run(const std::vector<std::string>& raw) {
     DepthIntegrationConfig config;
     config.num_threads = static_cast<int>(threads);
     config.max_depth_m = args.Has("max-depth") ? args.GetPositive("max-depth") : 5.0;
-    FuseDepth(log, volume, config, Selected(log.frames.size(), stride, max_frames), totals);
+    FuseDepth(args.Has("tum") ? args.Get("tum") : args.Get("depth-log"), log, volume, config, Selected(log.frames.size(), stride, max_frames), totals);
   }
 
   if (totals.points == 0)

@@ -23,6 +23,17 @@
 namespace voxfuse::cli {
 namespace {
 
+/// Reads a cloud to register; one with fewer than 3 finite points cannot constrain a pose.
+PointCloud ReadRegistrationCloud(const std::filesystem::path& file, const char* role) {
+  PointCloud cloud = io::ReadPointCloud(file);
+  size_t finite = 0;
+  for (const auto& p : cloud.points) finite += p.allFinite();
+  if (finite < 3)
+    throw Error(file.string() + ": " + role + " cloud has " + std::to_string(finite) + " finite point(s) of " +
+                std::to_string(cloud.size()) + "; registration needs at least 3");
+  return cloud;
+}
+
 /// Point-to-SDF needs a volume: a .vdb map as is, or a cloud (already read) fused as one scan from its viewpoint.
 Volume TargetVolume(const std::filesystem::path& file, const PointCloud& target, double voxel, double trunc,
                     int threads) {
@@ -108,13 +119,13 @@ int Run(const std::vector<std::string>& raw) {
   const long threads = args.GetInt("threads"), iterations = args.GetInt("iterations");
   if (iterations < 1) throw UsageError("--iterations must be >= 1");
   const Pose T_init = args.Has("init") ? io::ReadPoseMatrix(args.Get("init")) : Pose::Identity();
-  const PointCloud source = io::ReadPointCloud(args.Get("source"));
+  const PointCloud source = ReadRegistrationCloud(args.Get("source"), "source");
   // A .vdb target (sdf) is read here too; a cloud target of sdf is fused inside the timed region.
   const std::filesystem::path target_file = args.Get("target");
   const bool vdb_target = method == "sdf" && target_file.extension() == ".vdb";
   const std::unique_ptr<Volume> target_map =
       vdb_target ? std::make_unique<Volume>(io::LoadVolume(target_file)) : nullptr;
-  const PointCloud target = vdb_target ? PointCloud{} : io::ReadPointCloud(target_file);
+  const PointCloud target = vdb_target ? PointCloud{} : ReadRegistrationCloud(target_file, "target");
 
   // `seconds`: everything after reading the two files; `seconds_by_stage`: its parts (ICP).
   const auto start = std::chrono::steady_clock::now();

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -391,6 +392,7 @@ std::vector<std::string> StrayFiles(const fs::path& dir, const std::string& kept
 struct Cell {
   std::string mark;     ///< "refused", "accepted" or "n/a"
   std::string failure;  ///< empty when the case passed
+  double seconds = 0.0;
 };
 
 // Runs one command on one bad input and checks the rules of the matrix.
@@ -413,7 +415,7 @@ Cell Check(const std::vector<std::string>& args, const std::string& names, Expec
     const auto stray = StrayFiles(out, kept);
     if (!stray.empty()) why << "partial output left: " << stray.front() << "; ";
   }
-  Cell cell{refused ? "refused" : "accepted", why.str()};
+  Cell cell{refused ? "refused" : "accepted", why.str(), o.seconds};
   if (!cell.failure.empty()) cell.failure += "output: " + o.output.substr(0, 300);
   return cell;
 }
@@ -502,7 +504,8 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
         args.push_back(p.flag);
         if (!p.value.empty()) args.push_back(p.value);
       }
-      const std::string names = p.flag == "--trunc" ? "--trunc" : p.flag;
+      // An --out that is a file may be named by its path instead of the flag.
+      const std::string names = p.flag == "--out" && command.name == "convert" ? file.string() : p.flag;
       // 1e9 voxels or 1e-6 cells may also be a valid (if useless) run; everything else must be refused.
       const Expect expect = (p.value == "1e9") ? Expect::kEither : Expect::kRefused;
       const Cell cell = Check(args, names, expect, out, command.kept, map_bytes);
@@ -529,6 +532,13 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
     table << "\n";
   }
   std::cout << table.str();
+  std::vector<std::pair<double, std::string>> slowest;
+  for (const auto& [key, cell] : cells) slowest.emplace_back(cell.seconds, key.second + " / " + key.first);
+  std::sort(slowest.rbegin(), slowest.rend());
+  std::cout << "slowest cases:";
+  for (size_t i = 0; i < std::min<size_t>(5, slowest.size()); ++i)
+    std::cout << " " << slowest[i].second << " " << slowest[i].first << " s;";
+  std::cout << "\n";
   Put(fs::current_path() / "bad_input_matrix.md", table.str());
   for (const auto& f : failures) ADD_FAILURE() << f;
   EXPECT_TRUE(failures.empty()) << failures.size() << " failing cells";
