@@ -33,7 +33,7 @@ include(VoxfuseDependencies)
 include(VoxfuseHelpers)
 
 # Dependency order: core <- sim, fusion, registration <- recognition; io at the edge; cli on top.
-foreach(module core outliers sim io fusion registration recognition)
+foreach(module core outliers sim io stereo fusion registration recognition)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

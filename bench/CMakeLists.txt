@@ -3,7 +3,7 @@ add_library(voxfuse_bench_support INTERFACE)
 target_include_directories(voxfuse_bench_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(voxfuse_bench_support INTERFACE VOXFUSE_DEFAULT_DATA_DIR="${VOXFUSE_DATA_DIR}")
 
-foreach(module core outliers io fusion registration recognition dem)
+foreach(module core outliers io stereo fusion registration recognition dem)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -18,7 +18,7 @@ function(voxfuse_add_test name)
     PROPERTIES LABELS "${labels}" TIMEOUT 900 DISCOVERY_TIMEOUT 120)
 endfunction()
 
-set(VOXFUSE_TEST_MODULES "core;outliers;sim;io;fusion;registration;recognition;cli" CACHE STRING
+set(VOXFUSE_TEST_MODULES "core;outliers;sim;io;stereo;fusion;registration;recognition;cli" CACHE STRING
     "Which test/<module> folders to build (the sanitizer run uses a subset to fit CI's time)")
 foreach(module ${VOXFUSE_TEST_MODULES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)

@@ -1,0 +1,8 @@
+# stereo: calibration readers, rectification, disparity (voxfuse's census + semi-global matcher and OpenCV's
+# BM / SGBM), depth and points with covariance. OpenCV stays private: the headers use voxfuse's image types.
+file(GLOB stereo_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+voxfuse_add_library(stereo
+  SOURCES ${stereo_sources}
+  PUBLIC_DEPS voxfuse::core
+  PRIVATE_DEPS voxfuse::io opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs)
+target_include_directories(voxfuse_stereo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -1,0 +1,77 @@
+#include <voxfuse/stereo/depth.hpp>
+
+#include <voxfuse/core/error.hpp>
+
+#include <cmath>
+
+namespace voxfuse::stereo {
+
+namespace {
+void RequireCamera(int width, int height, const RectifiedStereo& stereo, const char* what) {
+  Require(stereo.baseline > 0 && std::isfinite(stereo.baseline),
+          std::string(what) + ": baseline must be positive, got " + std::to_string(stereo.baseline));
+  Require(stereo.camera.fx > 0 && stereo.camera.fy > 0, std::string(what) + ": focal lengths must be positive");
+  Require(width == stereo.camera.width && height == stereo.camera.height,
+          std::string(what) + ": disparity map is " + std::to_string(width) + "x" + std::to_string(height) +
+              ", the camera " + std::to_string(stereo.camera.width) + "x" + std::to_string(stereo.camera.height));
+}
+}  // namespace
+
+DepthImage DisparityToDepth(const DisparityImage& disparity, const RectifiedStereo& stereo) {
+  RequireCamera(disparity.width, disparity.height, stereo, "disparity to depth");
+  DepthImage depth(disparity.width, disparity.height, 0.f);
+  const double fb = stereo.camera.fx * stereo.baseline;
+  for (size_t i = 0; i < disparity.data.size(); ++i)
+    if (disparity.data[i] > 0.f) depth.data[i] = static_cast<float>(fb / disparity.data[i]);
+  return depth;
+}
+
+double DepthSigma(double z, const RectifiedStereo& stereo, double disparity_sigma) {
+  return z * z * disparity_sigma / (stereo.camera.fx * stereo.baseline);
+}
+
+PointCloud StereoPoints::ToCloud() const {
+  PointCloud cloud;
+  cloud.points = points;
+  return cloud;
+}
+
+StereoPoints DisparityToPoints(const DisparityResult& result, const RectifiedStereo& stereo,
+                               const StereoPointsConfig& config) {
+  const DisparityImage& disparity = result.disparity;
+  RequireCamera(disparity.width, disparity.height, stereo, "stereo points");
+  Require(result.status.width == disparity.width && result.status.height == disparity.height,
+          "stereo points: status image size differs from the disparity map's");
+  Require(config.disparity_sigma_px > 0 && config.pixel_sigma_px > 0,
+          "stereo points: disparity_sigma_px and pixel_sigma_px must be positive");
+  Require(config.min_disparity_px >= 0, "stereo points: min_disparity_px must be >= 0");
+  Require(config.max_depth_m > 0, "stereo points: max_depth_m must be positive");
+  Require(config.stride >= 1, "stereo points: stride must be >= 1");
+  const PinholeCamera& c = stereo.camera;
+  const double b = stereo.baseline;
+  const double su2 = config.pixel_sigma_px * config.pixel_sigma_px;
+  const double sd2 = config.disparity_sigma_px * config.disparity_sigma_px;
+  StereoPoints out;
+  for (int v = 0; v < disparity.height; v += config.stride)
+    for (int u = 0; u < disparity.width; u += config.stride) {
+      const auto status = static_cast<PixelStatus>(result.status(u, v));
+      if (status == PixelStatus::kNone || (status == PixelStatus::kFilled && !config.include_filled)) continue;
+      const double d = disparity(u, v);
+      if (!(d > 0) || d < config.min_disparity_px) continue;
+      const double z = c.fx * b / d;
+      if (z > config.max_depth_m) continue;
+      const double x = (u - c.cx) * b / d, y = (v - c.cy) * b * c.fx / (c.fy * d);
+      // Jacobian of (X, Y, Z) with respect to (u, v, d).
+      Eigen::Matrix3d J;
+      J << b / d, 0, -x / d,
+           0, b * c.fx / (c.fy * d), -y / d,
+           0, 0, -z / d;
+      const Eigen::Vector3d variances(su2, su2, sd2);
+      out.points.emplace_back(x, y, z);
+      out.covariances.push_back(J * variances.asDiagonal() * J.transpose());
+      out.pixels.emplace_back(u, v);
+    }
+  return out;
+}
+
+}  // namespace voxfuse::stereo
