@@ -107,7 +107,9 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
         }
         float d = static_cast<float>(best);
         if (config.subpixel && best > 0 && best < n - 1) {
-          const int denom = a + b - 2 * best_cost;
+          // Equiangular (V-shaped) fit: census costs grow about linearly with the shift, where a parabola is
+          // biased toward whole pixels (0.17 px at quarter-pixel shifts against 0.12 px; bench/stereo/RESULTS.md).
+          const int denom = std::max(a, b) - best_cost;
           if (denom > 0) d += static_cast<float>(a - b) / (2.0f * static_cast<float>(denom));
         }
         out.disparity(x, y) = d;

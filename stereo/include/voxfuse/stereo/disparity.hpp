@@ -32,18 +32,20 @@ struct DisparityConfig {
   int uniqueness_percent = 10;
   /// Left-right check: the right image's disparity at x - d must agree within this [px]; < 0 disables.
   int lr_max_diff = 1;
-  /// Speckle filter: 4-connected regions of disparities that step by at most speckle_range [px] and hold fewer
-  /// than speckle_window_px pixels are removed. speckle_window_px 0 disables.
+  /// Speckle filter: 4-connected regions of disparities that step by at most speckle_range [px] and hold at
+  /// most speckle_window_px pixels are removed (OpenCV's filterSpeckles rule). 0 disables. OpenCV methods round
+  /// speckle_range to whole pixels.
   int speckle_window_px = 100;
   double speckle_range = 2.0;
 
   // --- voxfuse matcher (kVoxfuse) ---
   int p1 = 8;   ///< penalty for a 1 px disparity step between neighbours along a path [census bits], >= 0
   int p2 = 96;  ///< penalty for larger steps [census bits], p1 <= p2 <= 190 (aggregated costs stay in 16 bits)
-  /// P2 is divided by (1 + |I(p) - I(p - r)| / p2_gradient_scale) along each path, never below p1, so depth
-  /// steps are cheap across intensity edges. <= 0 keeps p2 constant.
-  double p2_gradient_scale = 0.0;
-  bool subpixel = true;  ///< sub-pixel refinement of the winner (parabola through the costs at d-1, d, d+1)
+  /// P2 is divided by (1 + |I(p) - I(p - r)| / p2_gradient_scale) along each path (grey levels), never below
+  /// p1, so depth steps are cheap across intensity edges, where they usually are. <= 0 keeps p2 constant.
+  double p2_gradient_scale = 10.0;
+  /// Sub-pixel refinement of the winner: equiangular (V-shaped) fit through the costs at d-1, d, d+1.
+  bool subpixel = true;
   int median_size = 3;   ///< median filter over valid neighbours, 1 (off), 3 or 5 [px]
   /// Fills pixels without an estimate (left-right failures, occlusions, low texture) from their row neighbours:
   /// occluded pixels take the farther (smaller) of the nearest valid disparities left and right, which is the

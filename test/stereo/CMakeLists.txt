@@ -1,0 +1,14 @@
+# Calibration readers, rectification, matchers (voxfuse, OpenCV BM / SGBM) on real Middlebury pairs, depth.
+voxfuse_add_test(test_stereo
+  SOURCES test_calibration.cpp test_disparity.cpp test_depth.cpp
+  DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_features2d opencv_imgproc opencv_imgcodecs opencv_core)
+# voxfuse against SGBM in time, in one process: skipped in Debug and sanitizer builds (OpenCV is not built so).
+voxfuse_add_test(test_stereo_timing SOURCES test_timing.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
+  LABELS slow)
+if(TARGET voxfuse)
+  voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
+    DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
+  target_include_directories(test_cli_disparity PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
+  target_compile_definitions(test_cli_disparity PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
+  add_dependencies(test_cli_disparity voxfuse)
+endif()
