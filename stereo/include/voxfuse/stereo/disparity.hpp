@@ -27,7 +27,10 @@ struct DisparityConfig {
   /// Disparities searched: 0 .. num_disparities - 1 [px] (OpenCV's numDisparities). 1..1024; the OpenCV methods
   /// need a multiple of 16.
   int num_disparities = 64;
-  int num_threads = 0;  ///< 0 = OpenMP's default (voxfuse::ThreadCount); OpenCV methods get cv::setNumThreads
+  /// 0 = OpenMP's default (voxfuse::ThreadCount). voxfuse: census, costs and selection use them all, the
+  /// aggregation at most 2 (its two raster passes); the result does not depend on it. OpenCV methods: passed to
+  /// cv::setNumThreads for the call (SGBM's MODE_HH is single-threaded).
+  int num_threads = 0;
   /// A pixel's best cost must beat every other (beyond +-1 px) by this percentage, else it has no estimate. 0..99.
   int uniqueness_percent = 10;
   /// Left-right check: the right image's disparity at x - d must agree within this [px]; < 0 disables.

@@ -1,0 +1,70 @@
+// Disparity of the real Middlebury 2003 quarter-size pairs (450x375, 64 disparities): voxfuse's default matcher
+// against OpenCV 4.6 StereoSGBM (MODE_HH, block 5, P1 = 8*3*25, P2 = 32*3*25, uniqueness 10, speckle 100/2,
+// left-right 1 px: the baseline) and StereoBM (block 5, same checks), in one process. Counters: frames/s
+// and bad2 (ground-truth pixels with no estimate or an error above 2 px).
+#include <bench_data.hpp>
+
+#include <voxfuse/io/image_io.hpp>
+#include <voxfuse/stereo/disparity.hpp>
+#include <voxfuse/stereo/evaluation.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <string>
+
+using namespace voxfuse;
+using namespace voxfuse::stereo;
+
+namespace {
+
+struct Pair {
+  RgbImage left, right;
+  DisparityImage gt;
+};
+
+const char* kScenes[] = {"teddy", "cones"};
+
+const Pair& Load(int scene) {
+  static std::map<int, Pair> cache;
+  auto it = cache.find(scene);
+  if (it != cache.end()) return it->second;
+  const auto dir = bench::DataPath(std::string("stereo_disparity_gt/") + kScenes[scene]);
+  Pair p{io::ReadRgb(dir / "left.png"), io::ReadRgb(dir / "right.png"),
+         ReadDisparityPng(dir / "disp_left_gt.png", 4.0)};
+  return cache.emplace(scene, std::move(p)).first->second;
+}
+
+void Run(benchmark::State& state, DisparityMethod method) {
+  const int scene = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  if (!bench::HaveData(std::string("stereo_disparity_gt/") + kScenes[scene])) return state.SkipWithError("dataset missing");
+  const Pair& pair = Load(scene);
+  DisparityConfig config;
+  config.method = method;
+  config.num_threads = threads;
+  DisparityResult result;
+  for (auto _ : state) {
+    result = ComputeDisparity(pair.left, pair.right, config);
+    benchmark::DoNotOptimize(result.disparity.data.data());
+  }
+  state.SetLabel(kScenes[scene]);
+  state.counters["frames/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["bad2"] = EvaluateDisparity(result.disparity, pair.gt, 2.0).BadRate();
+  state.counters["density"] = EvaluateDisparity(result.disparity, pair.gt, 2.0).Density();
+}
+
+void BM_Voxfuse_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kVoxfuse); }
+void BM_OpenCvSgbm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvSgbm); }
+void BM_OpenCvBm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvBm); }
+
+}  // namespace
+
+// Peers first: bench/run.sh divides each Voxfuse row by the first peer row with the same arguments (SGBM).
+#define VOXFUSE_STEREO_BENCH(fn)                                                                          \
+  BENCHMARK(fn)->ArgNames({"scene", "threads"})->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMillisecond) \
+      ->UseRealTime()->MinTime(1.0)
+VOXFUSE_STEREO_BENCH(BM_OpenCvSgbm_Disparity);
+VOXFUSE_STEREO_BENCH(BM_OpenCvBm_Disparity);
+VOXFUSE_STEREO_BENCH(BM_Voxfuse_Disparity);
+
+BENCHMARK_MAIN();
