@@ -7,6 +7,7 @@
 #include <voxfuse/io/image_io.hpp>
 #include <voxfuse/stereo/disparity.hpp>
 #include <voxfuse/stereo/evaluation.hpp>
+#include <voxfuse/stereo/image.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -35,7 +36,7 @@ const Pair& Load(int scene) {
   return cache.emplace(scene, std::move(p)).first->second;
 }
 
-void Run(benchmark::State& state, DisparityMethod method) {
+void Run(benchmark::State& state, DisparityMethod method, bool reuse = false) {
   const int scene = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
   if (!bench::HaveData(std::string("stereo_disparity_gt/") + kScenes[scene])) return state.SkipWithError("dataset missing");
   const Pair& pair = Load(scene);
@@ -43,8 +44,12 @@ void Run(benchmark::State& state, DisparityMethod method) {
   config.method = method;
   config.num_threads = threads;
   DisparityResult result;
+  DisparityWorkspace workspace;
+  const GreyImage left = ToGrey(pair.left), right = ToGrey(pair.right);
   for (auto _ : state) {
-    result = ComputeDisparity(pair.left, pair.right, config);
+    // reuse: one workspace for every frame, as a pipeline over a sequence would hold (grey input: the colour
+    // conversion is the caller's then).
+    result = reuse ? ComputeDisparity(left, right, config, workspace) : ComputeDisparity(pair.left, pair.right, config);
     benchmark::DoNotOptimize(result.disparity.data.data());
   }
   state.SetLabel(kScenes[scene]);
@@ -56,6 +61,7 @@ void Run(benchmark::State& state, DisparityMethod method) {
 void BM_Voxfuse_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kVoxfuse); }
 void BM_OpenCvSgbm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvSgbm); }
 void BM_OpenCvBm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvBm); }
+void BM_VoxfuseReused_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kVoxfuse, true); }
 
 }  // namespace
 
@@ -66,5 +72,6 @@ void BM_OpenCvBm_Disparity(benchmark::State& state) { Run(state, DisparityMethod
 VOXFUSE_STEREO_BENCH(BM_OpenCvSgbm_Disparity);
 VOXFUSE_STEREO_BENCH(BM_OpenCvBm_Disparity);
 VOXFUSE_STEREO_BENCH(BM_Voxfuse_Disparity);
+VOXFUSE_STEREO_BENCH(BM_VoxfuseReused_Disparity);
 
 BENCHMARK_MAIN();

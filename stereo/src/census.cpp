@@ -90,21 +90,27 @@ inline __m128i Hamming2(__m128i a, __m128i b) {
 
 }  // namespace
 
-CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int num_disparities, int threads) {
+std::size_t CostCells(int width, int height, int num_disparities) {
+  return static_cast<std::size_t>(width) * static_cast<std::size_t>(height) *
+         static_cast<std::size_t>((num_disparities + 15) / 16 * 16);
+}
+
+CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int num_disparities, int threads,
+                            std::uint8_t* storage) {
   CostVolume volume;
   volume.width = left.width;
   volume.height = left.height;
   volume.num_disparities = num_disparities;
   volume.stride = (num_disparities + 15) / 16 * 16;
   const int w = volume.width, h = volume.height, stride = volume.stride, n = num_disparities;
-  volume.cost = AllocateLarge<std::uint8_t>(static_cast<size_t>(w) * h * stride);
+  volume.cost = storage;
   const std::vector<std::uint64_t> cl = CensusTransform(left, threads), cr = CensusTransform(right, threads);
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (int y = 0; y < h; ++y) {
     const std::uint64_t* l = &cl[static_cast<size_t>(y) * w];
     const std::uint64_t* r = &cr[static_cast<size_t>(y) * w];
     for (int x = 0; x < w; ++x) {
-      std::uint8_t* out = volume.cost.get() + (static_cast<size_t>(y) * w + x) * stride;
+      std::uint8_t* out = volume.cost + (static_cast<size_t>(y) * w + x) * stride;
       int d = 0;
       if (x >= stride) {
         // 16 disparities per step: right signatures x-d-1, x-d are loaded as one pair (lane 0 = disparity d+1).

@@ -5,6 +5,7 @@
 
 #include "large_buffer.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -28,12 +29,17 @@ struct CostVolume {
   int height = 0;
   int num_disparities = 0;
   int stride = 0;
-  LargeBuffer<std::uint8_t> cost;  ///< [(y * width + x) * stride + d]; not value-initialised (all written)
+  std::uint8_t* cost = nullptr;  ///< [(y * width + x) * stride + d], owned by the caller's workspace
   const std::uint8_t* At(int x, int y) const {
-    return cost.get() + (static_cast<size_t>(y) * width + x) * static_cast<size_t>(stride);
+    return cost + (static_cast<size_t>(y) * width + x) * static_cast<size_t>(stride);
   }
 };
 
-CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int num_disparities, int threads);
+/// Cells (width * height * stride) a cost volume of this size needs.
+std::size_t CostCells(int width, int height, int num_disparities);
+
+/// Fills `storage` (at least CostCells cells, every one written) and returns the volume viewing it.
+CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int num_disparities, int threads,
+                            std::uint8_t* storage);
 
 }  // namespace voxfuse::stereo::detail

@@ -4,6 +4,7 @@
 #include <voxfuse/core/parallel.hpp>
 
 #include "census.hpp"
+#include "large_buffer.hpp"
 #include "cv_util.hpp"
 #include "opencv_matchers.hpp"
 #include "refine.hpp"
@@ -13,6 +14,12 @@
 #include <cmath>
 
 namespace voxfuse::stereo {
+
+struct DisparityWorkspace::Buffers {
+  detail::LargeBuffer<std::uint8_t> cost;
+  detail::LargeBuffer<std::int16_t> forward, backward;
+  std::size_t cost_cells = 0, forward_cells = 0, backward_cells = 0;
+};
 
 namespace {
 
@@ -49,15 +56,28 @@ void Validate(int lw, int lh, int rw, int rh, const DisparityConfig& c) {
   }
 }
 
-DisparityResult Voxfuse(const GreyImage& left, const GreyImage& right, const DisparityConfig& config) {
-  const int threads = ThreadCount(config.num_threads);
-  const detail::CostVolume volume = detail::CensusCostVolume(left, right, config.num_disparities, threads);
-  detail::Selection selection;
-  {
-    const detail::AggregatedCosts sums =
-        detail::AggregateSgm(volume, left, {config.p1, config.p2, config.p2_gradient_scale}, threads);
-    selection = detail::SelectDisparities(sums, volume, config, threads);
+template <typename T>
+T* Ensure(detail::LargeBuffer<T>& buffer, std::size_t& capacity, std::size_t cells) {
+  if (cells > capacity) {
+    buffer.reset();  // release before allocating the larger one
+    capacity = 0;
+    buffer = detail::AllocateLarge<T>(cells);
+    capacity = cells;
   }
+  return buffer.get();
+}
+
+DisparityResult Voxfuse(const GreyImage& left, const GreyImage& right, const DisparityConfig& config,
+                        DisparityWorkspace::Buffers& work) {
+  const int threads = ThreadCount(config.num_threads);
+  const std::size_t cells = detail::CostCells(left.width, left.height, config.num_disparities);
+  const detail::CostVolume volume = detail::CensusCostVolume(left, right, config.num_disparities, threads,
+                                                             Ensure(work.cost, work.cost_cells, cells));
+  std::int16_t* forward = Ensure(work.forward, work.forward_cells, cells);
+  std::int16_t* backward = threads >= 2 ? Ensure(work.backward, work.backward_cells, cells) : nullptr;
+  const detail::AggregatedCosts sums =
+      detail::AggregateSgm(volume, left, {config.p1, config.p2, config.p2_gradient_scale}, threads, forward, backward);
+  detail::Selection selection = detail::SelectDisparities(sums, volume, config, threads);
   detail::RemoveSpeckles(selection.disparity, selection.state, config.speckle_window_px, config.speckle_range);
   detail::MedianFilter(selection.disparity, selection.state, config.median_size, threads);
   if (config.fill_holes) detail::FillHoles(selection.disparity, selection.state, threads);
@@ -79,6 +99,11 @@ DisparityResult Voxfuse(const GreyImage& left, const GreyImage& right, const Dis
 }
 
 }  // namespace
+
+DisparityWorkspace::DisparityWorkspace() : buffers_(std::make_unique<Buffers>()) {}
+DisparityWorkspace::~DisparityWorkspace() = default;
+DisparityWorkspace::DisparityWorkspace(DisparityWorkspace&&) noexcept = default;
+DisparityWorkspace& DisparityWorkspace::operator=(DisparityWorkspace&&) noexcept = default;
 
 std::string MethodName(DisparityMethod method) {
   switch (method) {
@@ -108,10 +133,16 @@ double DisparityResult::MatchedFraction() const {
   return static_cast<double>(matched) / static_cast<double>(status.data.size());
 }
 
-DisparityResult ComputeDisparity(const GreyImage& left, const GreyImage& right, const DisparityConfig& config) {
+DisparityResult ComputeDisparity(const GreyImage& left, const GreyImage& right, const DisparityConfig& config,
+                                 DisparityWorkspace& workspace) {
   Validate(left.width, left.height, right.width, right.height, config);
-  if (config.method == DisparityMethod::kVoxfuse) return Voxfuse(left, right, config);
+  if (config.method == DisparityMethod::kVoxfuse) return Voxfuse(left, right, config, workspace.buffers());
   return detail::OpenCvDisparity(detail::Wrap(left), detail::Wrap(right), config);
+}
+
+DisparityResult ComputeDisparity(const GreyImage& left, const GreyImage& right, const DisparityConfig& config) {
+  DisparityWorkspace workspace;
+  return ComputeDisparity(left, right, config, workspace);
 }
 
 DisparityResult ComputeDisparity(const RgbImage& left, const RgbImage& right, const DisparityConfig& config) {

@@ -67,9 +67,9 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y) {
       const size_t base = static_cast<size_t>(y) * w * stride;
-      const std::int16_t* forward = sums.forward.get() + base;
+      const std::int16_t* forward = sums.forward + base;
       if (split) {
-        const std::int16_t* other = sums.backward.get() + base;
+        const std::int16_t* other = sums.backward + base;
         for (size_t i = 0; i < summed.size(); ++i) summed[i] = static_cast<std::int16_t>(forward[i] + other[i]);
       } else {
         std::copy(forward, forward + summed.size(), summed.begin());

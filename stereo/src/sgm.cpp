@@ -131,22 +131,21 @@ void Pass(const CostVolume& costs, const GreyImage& image, const SgmPenalties& p
 }  // namespace
 
 AggregatedCosts AggregateSgm(const CostVolume& costs, const GreyImage& left, const SgmPenalties& penalties,
-                             int threads) {
-  const size_t cells = static_cast<size_t>(costs.width) * costs.height * costs.stride;
+                             int threads, std::int16_t* forward, std::int16_t* backward) {
   AggregatedCosts out;
-  out.forward = AllocateLarge<std::int16_t>(cells);  // every cell is written by the first pass
+  out.forward = forward;
   if (threads >= 2) {
-    out.backward = AllocateLarge<std::int16_t>(cells);
+    out.backward = backward;
 #pragma omp parallel sections num_threads(2)
     {
 #pragma omp section
-      Pass(costs, left, penalties, true, false, out.forward.get());
+      Pass(costs, left, penalties, true, false, out.forward);
 #pragma omp section
-      Pass(costs, left, penalties, false, false, out.backward.get());
+      Pass(costs, left, penalties, false, false, out.backward);
     }
   } else {
-    Pass(costs, left, penalties, true, false, out.forward.get());
-    Pass(costs, left, penalties, false, true, out.forward.get());
+    Pass(costs, left, penalties, true, false, out.forward);
+    Pass(costs, left, penalties, false, true, out.forward);
   }
   return out;
 }

@@ -19,11 +19,13 @@ struct SgmPenalties {
 /// halves: `forward` holds the 4 paths coming from above and the left, `backward` the 4 from below and the
 /// right (filled by two threads when threads >= 2). backward is null when it was added into forward.
 struct AggregatedCosts {
-  LargeBuffer<std::int16_t> forward;
-  LargeBuffer<std::int16_t> backward;
+  std::int16_t* forward = nullptr;
+  std::int16_t* backward = nullptr;
 };
 
+/// `forward` and, when threads >= 2, `backward` hold the volume's cell count each (caller-owned; every cell is
+/// written). Returns the views, backward null when threads < 2.
 AggregatedCosts AggregateSgm(const CostVolume& costs, const GreyImage& left, const SgmPenalties& penalties,
-                             int threads);
+                             int threads, std::int16_t* forward, std::int16_t* backward);
 
 }  // namespace voxfuse::stereo::detail

@@ -157,6 +157,15 @@ TEST(MiddleburyDisparity, ThreadCountDoesNotChangeTheResult) {
     EXPECT_EQ(one.confidence.data, more.confidence.data) << threads << " threads";
     EXPECT_EQ(one.status.data, more.status.data) << threads << " threads";
   }
+  // A workspace reused across frames of different sizes and thread counts changes nothing either.
+  DisparityWorkspace workspace;
+  const GreyImage left = ToGrey(pair.left), right = ToGrey(pair.right);
+  config.num_threads = 2;
+  ComputeDisparity(GreyImage(100, 50, 9), GreyImage(100, 50, 9), config, workspace);
+  EXPECT_EQ(ComputeDisparity(left, right, config, workspace).disparity.data, one.disparity.data);
+  config.num_threads = 1;
+  ComputeDisparity(GreyImage(600, 400, 9), GreyImage(600, 400, 9), config, workspace);
+  EXPECT_EQ(ComputeDisparity(left, right, config, workspace).disparity.data, one.disparity.data);
 }
 
 TEST(Disparity, BadInputNamesTheParameter) {

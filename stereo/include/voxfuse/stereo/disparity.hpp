@@ -5,6 +5,7 @@
 #include <voxfuse/stereo/image.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace voxfuse::stereo {
@@ -83,10 +84,29 @@ struct DisparityResult {
   double MatchedFraction() const;
 };
 
+/// Scratch memory of the voxfuse matcher (its cost and aggregation volumes: 3 bytes per pixel and disparity, 5
+/// with 2+ threads), kept between calls so a sequence of frames allocates and page-faults it once. Grows to the
+/// largest frame seen. One workspace per concurrent caller; results do not depend on it.
+class DisparityWorkspace {
+ public:
+  DisparityWorkspace();
+  ~DisparityWorkspace();
+  DisparityWorkspace(DisparityWorkspace&&) noexcept;
+  DisparityWorkspace& operator=(DisparityWorkspace&&) noexcept;
+  struct Buffers;  ///< internal: the matcher's volumes
+  Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
 /// Disparity of the left image of a rectified grey pair.
 /// @throw voxfuse::Error naming the parameter when the images are empty or differ in size, a setting is out of
 /// its range (above), or the cost volume (width * height * num_disparities rounded up to 16) exceeds 2^31 cells.
 DisparityResult ComputeDisparity(const GreyImage& left, const GreyImage& right, const DisparityConfig& config = {});
+/// Same, reusing `workspace`'s memory (for sequences of frames).
+DisparityResult ComputeDisparity(const GreyImage& left, const GreyImage& right, const DisparityConfig& config,
+                                 DisparityWorkspace& workspace);
 
 /// Same for RGB pairs: voxfuse and BM match the grey images (ToGrey); SGBM matches the three channels (its
 /// default penalties then use cn = 3).
