@@ -16,4 +16,12 @@ endforeach()
 # The argument parser lives in the CLI; its target compiles that one file.
 target_sources(fuzz_cli_args PRIVATE ${PROJECT_SOURCE_DIR}/cli/args.cpp)
 target_include_directories(fuzz_cli_args PRIVATE ${PROJECT_SOURCE_DIR}/cli)
+# Stereo calibration readers live in the stereo module.
+if(TARGET voxfuse_stereo)
+  target_link_libraries(fuzz_euroc_calib PRIVATE voxfuse::stereo)
+  target_link_libraries(fuzz_kitti_calib PRIVATE voxfuse::stereo)
+else()
+  list(REMOVE_ITEM voxfuse_fuzz_targets fuzz_euroc_calib fuzz_kitti_calib)
+  set_target_properties(fuzz_euroc_calib fuzz_kitti_calib PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
 add_custom_target(fuzzers DEPENDS ${voxfuse_fuzz_targets})

@@ -25,6 +25,8 @@ real_seeds() {
     pcd) echo "$data"/pcl_object_recognition/*.pcd ;;
     imu_csv) echo "$data"/euroc_v101_stereo_imu/mav0/imu0/data.csv ;;
     trajectory) echo "$data"/lidar_pair_fast_gicp/relative.txt ;;
+    euroc_calib) echo "$data"/euroc_v101_stereo_imu/mav0/cam*/sensor.yaml ;;
+    kitti_calib) echo "$data"/stereo_vo_kitti0*/calib.txt ;;
   esac
 }
 

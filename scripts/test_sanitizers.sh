@@ -18,7 +18,7 @@ cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILE
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="$flags" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$flags" \
   -DVOXFUSE_SANITIZE=address,undefined,fuzzer-no-link -DVOXFUSE_BUILD_FUZZERS=ON "${launcher[@]}" \
   -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF \
-  -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration;outliers;recognition"
+  -DVOXFUSE_TEST_MODULES="core;sim;io;stereo;fusion;registration;outliers;recognition"
 cmake --build build-sanitize -j"$(nproc)"
 if [ "${1:-}" = --build-only ]; then exit 0; fi
 # OpenMP's runtime keeps thread pools alive at exit; leak reports from it are not ours.
