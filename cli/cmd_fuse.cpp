@@ -166,6 +166,9 @@ int Run(const std::vector<std::string>& raw) {
 
   if (totals.points == 0)
     throw Error("fuse: no valid measurement in the log (every scan or image is empty or out of range), no map written");
+  // The mesh and preview of an earlier run go first, so a run killed while writing never leaves a new map beside
+  // an old mesh or preview: the folder holds one run's outputs, or a prefix of them.
+  for (const char* stale : {"mesh.ply", "preview.png"}) fs::remove(out / stale);
   io::SaveVolume(volume, out / "map.vdb");
   io::WriteMeshPly(ExtractMesh(volume), out / "mesh.ply");
   PinholeCamera preview_camera;
