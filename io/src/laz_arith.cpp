@@ -1,5 +1,7 @@
 #include "laz_arith.hpp"
 
+#include <memory>
+
 namespace voxfuse::io::detail {
 namespace {
 constexpr std::uint32_t kBitLengthShift = 13, kBitMaxCount = 1u << 13;
@@ -20,20 +22,55 @@ void LazBitModel::Update() {
   bits_until_update = update_cycle;
 }
 
-LazSymbolModel::LazSymbolModel(std::uint32_t n) : symbols(n), last_symbol(n - 1) {
+LazSymbolModel::LazSymbolModel(std::uint32_t n, Build) : symbols(n), last_symbol(n - 1) {
   if (n > 16) {
+    // The table only brackets the bisection, so its size is free to choose (LASzip: about n/4 entries); about
+    // one entry per symbol leaves most decodes without a bisection step for the price of a longer Update.
     std::uint32_t table_bits = 3;
-    while (n > (1u << (table_bits + 2))) ++table_bits;
+    while (n > (1u << table_bits)) ++table_bits;
     table_size = 1u << table_bits;
     table_shift = kSymLengthShift - table_bits;
-    decoder_table.assign(table_size + 2, 0);
   }
-  distribution.assign(n, 0);
-  symbol_count.assign(n, 1);
+  store_.assign(2 * static_cast<size_t>(n) + (table_size != 0 ? table_size + 2 : 0), 0);
+  Point();
+  for (std::uint32_t k = 0; k < n; ++k) symbol_count[k] = 1;
   total_count = 0;
   update_cycle = n;
   Update();
   symbols_until_update = update_cycle = (n + 6) >> 1;
+}
+
+LazSymbolModel::LazSymbolModel(std::uint32_t n) {
+  // Per-thread prototypes by symbol count (LAZ uses a handful of sizes): no locking, built once per thread.
+  constexpr std::uint32_t kCached = 1024;
+  if (n >= kCached) {
+    *this = LazSymbolModel(n, Build{});
+    return;
+  }
+  thread_local std::vector<std::unique_ptr<LazSymbolModel>> prototypes(kCached);
+  auto& proto = prototypes[n];
+  if (!proto) proto.reset(new LazSymbolModel(n, Build{}));
+  *this = *proto;
+}
+
+LazSymbolModel& LazSymbolModel::operator=(const LazSymbolModel& o) {
+  if (this == &o) return *this;
+  symbols = o.symbols;
+  last_symbol = o.last_symbol;
+  table_size = o.table_size;
+  table_shift = o.table_shift;
+  total_count = o.total_count;
+  update_cycle = o.update_cycle;
+  symbols_until_update = o.symbols_until_update;
+  store_ = o.store_;
+  Point();
+  return *this;
+}
+
+void LazSymbolModel::Point() {
+  distribution = store_.data();
+  symbol_count = distribution + symbols;
+  decoder_table = table_size != 0 ? symbol_count + symbols : nullptr;
 }
 
 void LazSymbolModel::Update() {

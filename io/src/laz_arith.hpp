@@ -32,15 +32,29 @@ struct LazBitModel {
 
 /// Adaptive model over `symbols` values: cumulative distribution in 15 bits, plus for more than 16 symbols a
 /// lookup table that narrows the binary search during decoding.
+/// The three arrays live in one flat buffer, and a fresh model is a copy of a per-thread prototype of its size:
+/// chunks start ~150 fresh models each, and building their initial distribution dominated small chunks.
 class LazSymbolModel {
  public:
   explicit LazSymbolModel(std::uint32_t symbols = 2);
+  LazSymbolModel(const LazSymbolModel& o) { *this = o; }
+  LazSymbolModel& operator=(const LazSymbolModel& o);
+  LazSymbolModel(LazSymbolModel&&) noexcept = default;  // the buffer moves, so the array pointers stay valid
+  LazSymbolModel& operator=(LazSymbolModel&&) noexcept = default;
   void Update();
 
   std::uint32_t symbols = 0, last_symbol = 0;
   std::uint32_t table_size = 0, table_shift = 0;
   std::uint32_t total_count = 0, update_cycle = 0, symbols_until_update = 0;
-  std::vector<std::uint32_t> distribution, symbol_count, decoder_table;
+  std::uint32_t* distribution = nullptr;   ///< [symbols]
+  std::uint32_t* symbol_count = nullptr;   ///< [symbols]
+  std::uint32_t* decoder_table = nullptr;  ///< [table_size + 2], null without a table
+
+ private:
+  struct Build {};
+  LazSymbolModel(std::uint32_t symbols, Build);
+  void Point();
+  std::vector<std::uint32_t> store_;
 };
 
 class LazDecoder {
@@ -98,6 +112,12 @@ class LazDecoder {
 
  private:
   void Renormalise() {
+    if (in_.end - in_.p >= 4) {  // at most 3 bytes per call (length_ >= 1 after a decode): no bound checks
+      do {
+        value_ = (value_ << 8) | *in_.p++;
+      } while ((length_ <<= 8) < kMinLength);
+      return;
+    }
     do {
       value_ = (value_ << 8) | in_.Next();
     } while ((length_ <<= 8) < kMinLength);
@@ -171,34 +191,33 @@ class LazMedian5 {
 // The hot paths, inline so the item decoders' calls compile to straight-line code.
 inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
   std::uint32_t sym, x, y = length_;
+  const std::uint32_t* dist = m.distribution;
   if (m.table_size != 0) {
     // The table brackets the symbol; a short binary search finishes.
     const std::uint32_t dv = value_ / (length_ >>= 15);
     const std::uint32_t t = dv >> m.table_shift;
     sym = m.decoder_table[t];
     std::uint32_t n = m.decoder_table[t + 1] + 1;
+    // Branch-free bisection: the comparisons are data-dependent coin flips a predictor cannot learn.
     while (n > sym + 1) {
       const std::uint32_t k = (sym + n) >> 1;
-      if (m.distribution[k] > dv)
-        n = k;
-      else
-        sym = k;
+      const std::uint32_t above = 0u - static_cast<std::uint32_t>(dist[k] > dv);
+      n = (k & above) | (n & ~above);
+      sym = (sym & above) | (k & ~above);
     }
-    x = m.distribution[sym] * length_;
-    if (sym != m.last_symbol) y = m.distribution[sym + 1] * length_;
+    x = dist[sym] * length_;
+    if (sym != m.last_symbol) y = dist[sym + 1] * length_;
   } else {
     x = sym = 0;
     length_ >>= 15;
     std::uint32_t n = m.symbols, k = n >> 1;
     do {
-      const std::uint32_t z = length_ * m.distribution[k];
-      if (z > value_) {
-        n = k;
-        y = z;
-      } else {
-        sym = k;
-        x = z;
-      }
+      const std::uint32_t z = length_ * dist[k];
+      const std::uint32_t above = 0u - static_cast<std::uint32_t>(z > value_);
+      n = (k & above) | (n & ~above);
+      y = (z & above) | (y & ~above);
+      sym = (sym & above) | (k & ~above);
+      x = (x & above) | (z & ~above);
     } while ((k = (sym + n) >> 1) != sym);
   }
   value_ -= x;
