@@ -111,20 +111,28 @@ int Run(const std::vector<std::string>& raw) {
     source = "las";
     const auto files = args.All("las");
     const long keep = args.Has("class") ? args.GetInt("class") : -1;
+    io::LasStreamConfig stream;
+    stream.num_threads = config.num_threads;
     for (const auto& file : files) {
-      const io::LasCloud las = io::ReadLas(file);
+      // Batch by batch (a few LAZ chunks, or 64k LAS records): a tile never sits in memory whole. Each cell fuses
+      // its points in file order, so the map equals fusing the whole tile at once.
+      io::LasPointReader reader(file, stream);
+      const Eigen::Vector3d origin = reader.origin();
       if (!map.has_origin()) {
         // Local origin and unit of the first tile; later tiles are placed relative to it in double.
-        map_config.origin_world =
-            Eigen::Vector3d(std::floor(las.origin.x()), std::floor(las.origin.y()), std::floor(las.origin.z()));
-        map_config.units = UnitCode(las.header);
+        map_config.origin_world = origin.array().floor().matrix();
+        map_config.units = UnitCode(reader.header());
         map = ElevationMap(map_config);
-        if (!args.Has("epsg")) epsg = las.header.epsg;
+        if (!args.Has("epsg")) epsg = reader.header().epsg;
       }
+      io::LasCloud batch;
       PointCloud cloud;  // relative to the tile's origin; the pose adds it back in double
-      for (size_t q = 0; q < las.size(); ++q)
-        if (keep < 0 || las.classification[q] == keep) cloud.points.push_back(las.points[q]);
-      Fuse(map, cloud, Pose(Eigen::Translation3d(las.origin)), 0.0, config, totals);
+      while (reader.Next(batch)) {
+        cloud.points.clear();
+        for (size_t q = 0; q < batch.size(); ++q)
+          if (keep < 0 || batch.classification[q] == keep) cloud.points.push_back(batch.points[q]);
+        Fuse(map, cloud, Pose(Eigen::Translation3d(origin)), 0.0, config, totals);
+      }
     }
   } else if (args.Has("cloud")) {
     source = "cloud";

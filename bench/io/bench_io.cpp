@@ -4,9 +4,10 @@
 // voxfuse returns double-precision points with NaNs dropped; PCL returns pcl::PointXYZ (float) keeping NaNs
 // (organised) - each side does its library's natural job. Counter "points" is what each reader delivered.
 // LAZ decoding (issue 18): points/s of LazReader against reading the uncompressed twin, on the LAZ/LAS pairs of
-// laz_las_pairs (1065 points format 3 pointwise, 1000 points format 6 layered; one chunk each). The files are
-// tiny single chunks, so the bench repeats each chunk 48 times into one file (test/io/laz_test_files.hpp) that
-// LazReader decodes chunk-parallel, against the twin's records repeated likewise.
+// laz_las_pairs (1065 points format 3 pointwise, 1000 points format 6 layered; one chunk each). Two setups:
+//  - single file: each chunk repeated 48 times into one file (test/io/laz_test_files.hpp) that LazReader
+//    decodes chunk-parallel (LazRecords, ReadLaz), against the twin's records repeated likewise;
+//  - independent decodes: the real file decoded 48 times, `threads` readers at once (LazIndependent).
 // Also: 16-bit depth PNG read (voxfuse ReadDepthPng = OpenCV decode + conversion to metres) vs bare cv::imread.
 #include "bench_data.hpp"
 #include "../../test/io/laz_test_files.hpp"
@@ -135,25 +136,49 @@ void BM_Voxfuse_LazRecords(benchmark::State& state) {
   }
   SetRate(state, points);
 }
-// The same records read from the uncompressed twin (what the decoder replaces).
+// The same records read from the uncompressed twin (what the decoder replaces), through LasPointReader (the
+// library's LAS record path: buffered reads of 64k records, bounds check).
 void BM_Peer_LazRecords(benchmark::State& state) {
   const auto files = MultiChunkPair(static_cast<int>(state.range(0)));
   if (files.first.empty()) return state.SkipWithError("dataset missing");
   size_t points = 0;
   for (auto _ : state) {
-    std::ifstream in(files.second, std::ios::binary | std::ios::ate);
-    std::string bytes(static_cast<size_t>(in.tellg()), '\0');
-    in.seekg(0);
-    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    benchmark::DoNotOptimize(bytes.data());
-    std::uint32_t offset;
-    std::uint16_t record;
-    std::memcpy(&offset, bytes.data() + 96, 4);
-    std::memcpy(&record, bytes.data() + 105, 2);
-    points = (bytes.size() - offset) / record;
+    io::LasPointReader reader(files.second);
+    std::string records;
+    while (reader.NextRecords(records)) benchmark::DoNotOptimize(records.data());
+    points = reader.points_read();
   }
   SetRate(state, points);
 }
+
+// N independent decodes across threads: the real single-chunk file decoded kCopies times, each decode on one
+// thread with its own reader (as when a DEM tiles many LAZ files), `threads` decodes at once.
+void IndependentRate(benchmark::State& state, bool compressed) {
+  const std::string relative = kLazPairs[state.range(0)];
+  if (!bench::HaveData(relative + ".laz")) return state.SkipWithError("dataset missing");
+  const auto file = bench::DataPath(relative + (compressed ? ".laz" : ".las"));
+  const int threads = static_cast<int>(state.range(1));
+  size_t points = 0;
+  for (auto _ : state) {
+    size_t total = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : total)
+    for (int c = 0; c < kCopies; ++c) {
+      io::LasStreamConfig config;
+      config.num_threads = 1;
+      io::LasPointReader reader(file, config);
+      std::string records;
+      while (reader.NextRecords(records)) benchmark::DoNotOptimize(records.data());
+      total += reader.points_read();
+    }
+    points = total;
+  }
+  state.counters["points/s"] =
+      benchmark::Counter(static_cast<double>(points) * state.iterations(), benchmark::Counter::kIsRate);
+  state.SetLabel(relative + (compressed ? ".laz" : ".las") + " x" + std::to_string(kCopies) + " independent decodes");
+}
+void BM_Voxfuse_LazIndependent(benchmark::State& state) { IndependentRate(state, true); }
+void BM_Peer_LasIndependent(benchmark::State& state) { IndependentRate(state, false); }
+
 // The whole ReadLas (records -> LasCloud), .laz against .las; ReadLas decodes on OpenMP's default team.
 void ReadLasRate(benchmark::State& state, bool compressed) {
   const auto files = MultiChunkPair(static_cast<int>(state.range(0)));
@@ -173,6 +198,8 @@ BENCHMARK(BM_Voxfuse_LazRecords)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond
 BENCHMARK(BM_Peer_LazRecords)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Voxfuse_ReadLaz)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Peer_ReadLaz)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Voxfuse_LazIndependent)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Peer_LasIndependent)->VOXFUSE_LAZ_ARGS->Unit(benchmark::kMillisecond);
 
 const char* kDepthPng = "sevenscenes_tsdf_fusion/frames/frame-000000.depth.png";
 

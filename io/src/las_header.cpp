@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 
 namespace voxfuse::io::detail {
@@ -29,6 +30,19 @@ bool HasRgb(int format) {
 }
 // Byte offset of RGB inside a record.
 int RgbOffset(int format) { return format == 2 ? 20 : format == 3 || format == 5 ? 28 : 30; }
+
+// True when a VLR with user id "laszip encoded" and record id 22204 lies in [header_size, point_offset).
+// ParseLazVlr checks its content; here it only decides whether a format byte with bit 0x80 means LAZ.
+bool HasLaszipVlr(const std::string& bytes, const LasLayout& layout, std::uint64_t file_size) {
+  const size_t end = std::min<std::uint64_t>({layout.point_offset, bytes.size(), file_size});
+  size_t at = layout.header_size;
+  for (size_t v = 0; v < layout.vlr_count && at + 54 <= end; ++v) {
+    const char* h = bytes.data() + at;
+    if (std::strncmp(h + 2, "laszip encoded", 16) == 0 && LoadAt<std::uint16_t>(h + 18) == 22204) return true;
+    at += 54 + static_cast<size_t>(LoadAt<std::uint16_t>(h + 20));
+  }
+  return false;
+}
 
 }  // namespace
 
@@ -70,15 +84,20 @@ LasLayout ParseLasHeader(const std::string& bytes, std::uint64_t file_size, cons
   const std::uint64_t legacy_count = LoadAt<std::uint32_t>(b + 107);
   if (h.version_major != 1 || h.version_minor > 4)
     Fail(file, "unsupported LAS version " + std::to_string(h.version_major) + "." + std::to_string(h.version_minor));
-  // LASzip marks compressed points with bit 7 of the format byte; bit 6 was never a released LAZ layout.
+  // LAZ is exactly a known format 0-10 with bit 0x80 set and a LASzip VLR; every other byte is unknown (e.g. 99
+  // is not "compressed" just because bit 6 happens to be set).
+  const unsigned low_format = raw_format & 0x7Fu;
+  if (low_format > 10 || ((raw_format & 0x80u) != 0 && !HasLaszipVlr(bytes, layout, file_size)))
+    Fail(file, "unknown or unsupported LAS point data format " + std::to_string(raw_format) + " (format byte " +
+                   std::to_string(raw_format) +
+                   ((raw_format & 0x80u) != 0 && low_format <= 10
+                        ? ": bit 0x80 marks LAZ compression, but the file has no LASzip VLR)"
+                        : "; LAS defines formats 0-10, LAZ the same with bit 0x80 set)"));
   layout.compressed = (raw_format & 0x80u) != 0;
-  if ((raw_format & 0x40u) != 0)
-    Fail(file, "LAZ compressed point data with format byte " + std::to_string(raw_format) + " is not supported");
   if (!layout.compressed && LowerExtension(file) == "laz")
     Fail(file, "a .laz file with uncompressed point data (format byte " + std::to_string(raw_format) +
                    ") is not supported; rename it to .las");
-  h.point_format = raw_format & 0x3Fu;
-  if (h.point_format > 10) Fail(file, "unknown LAS point data format " + std::to_string(h.point_format));
+  h.point_format = static_cast<int>(low_format);
   if (h.record_length < kMinRecord[h.point_format])
     Fail(file, "point record length " + std::to_string(h.record_length) + " is shorter than format " +
                    std::to_string(h.point_format) + " needs (" + std::to_string(kMinRecord[h.point_format]) + ")");

@@ -149,16 +149,9 @@ void WriteLasRecordsOf(const fs::path& input, const fs::path& output) {
     std::ofstream out(temporary, std::ios::binary);
     if (!out) Fail(output, "cannot create LAS file");
     WriteOrFail(out, out_head, output);
-    if (layout.compressed) {
-      LazReader reader(input);
-      std::string records;
-      while (reader.Next(records)) WriteOrFail(out, records, output);
-    } else {
-      const std::string bytes = detail::ReadFileBytes(input, "LAS file");
-      if ((bytes.size() - layout.point_offset) / record < h.point_count)
-        Fail(input, "truncated LAS: fewer records than the header's " + std::to_string(h.point_count));
-      WriteOrFail(out, bytes.substr(layout.point_offset, static_cast<size_t>(h.point_count * record)), output);
-    }
+    LasPointReader reader(input);  // LAS or LAZ, batch by batch, bounds-checked
+    std::string records;
+    while (reader.NextRecords(records)) WriteOrFail(out, records, output);
     WriteOrFail(out, evlrs, output);
     out.close();
     if (!out) Fail(output, "cannot write LAS file");

@@ -3,6 +3,7 @@
 #include "laz_chunk.hpp"
 
 #include <cstring>
+#include <optional>
 
 namespace voxfuse::io::detail {
 namespace {
@@ -27,22 +28,18 @@ void Put(unsigned char* p, T v) {
   std::memcpy(p, &v, sizeof(T));
 }
 
-// One item's decoder: Read() writes the item's bytes of the next record.
-class ItemDecoder {
- public:
-  virtual ~ItemDecoder() = default;
-  virtual void Read(LazDecoder& dec, unsigned char* out) = 0;
-};
+// Each item decoder's Read() writes the item's bytes of the next record; the chunk loop below is a template over
+// the item set, so the calls inline (no per-item virtual call per point).
 
 // POINT10 v2: x y z (int32), intensity, return byte, classification, scan angle rank, user data, point source.
-class Point10 final : public ItemDecoder {
+class Point10 {
  public:
   explicit Point10(const unsigned char* first) {
     std::memcpy(last_, first, 20);
     Put<std::uint16_t>(last_ + 12, 0);
   }
 
-  void Read(LazDecoder& dec, unsigned char* out) override {
+  void Read(LazDecoder& dec, unsigned char* out) {
     const std::uint32_t changed = dec.DecodeSymbol(m_changed_);
     std::uint32_t r, n, m, l;
     if (changed != 0) {
@@ -103,7 +100,7 @@ class Point10 final : public ItemDecoder {
 
 // GPSTIME11 v2: up to four interleaved time sequences
 // (e.g. two scanners), each predicted as a multiple of its last difference.
-class GpsTime11 final : public ItemDecoder {
+class GpsTime11 {
  public:
   static constexpr int kMulti = 500, kMultiMinus = -10;
   static constexpr int kMultiUnchanged = kMulti - kMultiMinus + 1;  // 511
@@ -112,7 +109,7 @@ class GpsTime11 final : public ItemDecoder {
 
   explicit GpsTime11(const unsigned char* first) { std::memcpy(&last_time_[0], first, 8); }
 
-  void Read(LazDecoder& dec, unsigned char* out) override {
+  void Read(LazDecoder& dec, unsigned char* out) {
     for (;;) {
       if (last_diff_[last_] == 0) {
         const std::uint32_t multi = dec.DecodeSymbol(m_0diff_);
@@ -197,11 +194,11 @@ class GpsTime11 final : public ItemDecoder {
 
 // RGB12 v2: which of the six colour bytes changed, then each byte against the previous colour, green and blue
 // predicted from red's change.
-class Rgb12 final : public ItemDecoder {
+class Rgb12 {
  public:
   explicit Rgb12(const unsigned char* first) { std::memcpy(last_, first, 6); }
 
-  void Read(LazDecoder& dec, unsigned char* out) override {
+  void Read(LazDecoder& dec, unsigned char* out) {
     const std::uint32_t sym = dec.DecodeSymbol(m_byte_used_);
     std::uint16_t item[3];
     auto lo = [](std::uint16_t v) { return static_cast<int>(v & 0xFF); };
@@ -243,11 +240,11 @@ class Rgb12 final : public ItemDecoder {
 };
 
 // BYTE v2 (extra bytes): each byte as a difference to the previous point's, one model per byte.
-class Bytes final : public ItemDecoder {
+class Bytes {
  public:
   Bytes(const unsigned char* first, size_t n) : last_(first, first + n), m_(n, LazSymbolModel(256)) {}
 
-  void Read(LazDecoder& dec, unsigned char* out) override {
+  void Read(LazDecoder& dec, unsigned char* out) {
     for (size_t i = 0; i < last_.size(); ++i)
       out[i] = last_[i] = U8Fold(static_cast<int>(last_[i]) + static_cast<int>(dec.DecodeSymbol(m_[i])));
   }
@@ -256,6 +253,26 @@ class Bytes final : public ItemDecoder {
   std::vector<unsigned char> last_;
   std::vector<LazSymbolModel> m_;
 };
+
+// The points after the first, items in LASzip's record order POINT10 [GPSTIME11] [RGB12] [BYTE].
+template <bool kGps, bool kRgb>
+void DecodeRest(LazDecoder& dec, size_t count, size_t record, size_t extra, unsigned char* out) {
+  constexpr size_t kRgbAt = kGps ? 28 : 20, kBytesAt = 20 + (kGps ? 8 : 0) + (kRgb ? 6 : 0);
+  Point10 point(out);
+  std::optional<GpsTime11> gps;
+  std::optional<Rgb12> rgb;
+  std::optional<Bytes> bytes;
+  if (kGps) gps.emplace(out + 20);
+  if (kRgb) rgb.emplace(out + kRgbAt);
+  if (extra > 0) bytes.emplace(out + kBytesAt, extra);
+  for (size_t p = 1; p < count; ++p) {
+    unsigned char* r = out + p * record;
+    point.Read(dec, r);
+    if constexpr (kGps) gps->Read(dec, r + 20);
+    if constexpr (kRgb) rgb->Read(dec, r + kRgbAt);
+    if (bytes) bytes->Read(dec, r + kBytesAt);
+  }
+}
 
 }  // namespace
 
@@ -267,37 +284,33 @@ void DecodePointwiseChunk(const LazVlr& vlr, LazBytes bytes, size_t count, unsig
   for (size_t i = 0; i < record; ++i) out[i] = bytes.Next();
   if (count == 1) return;
 
-  // One decoder per item; the items of a point are coded in record order.
-  std::vector<std::unique_ptr<ItemDecoder>> decoders;
-  std::vector<size_t> offsets;
-  size_t at = 0;
+  // Which items, checked to be in the order every LAZ writer uses (LASzip's), so their offsets are fixed.
+  bool gps = false, rgb = false;
+  size_t extra = 0, at = 0;
   for (const LazItem& item : vlr.items) {
-    const unsigned char* first = out + at;
-    switch (static_cast<LazItemType>(item.type)) {
-      case LazItemType::kPoint10:
-        decoders.push_back(std::make_unique<Point10>(first));
-        break;
-      case LazItemType::kGpsTime11:
-        decoders.push_back(std::make_unique<GpsTime11>(first));
-        break;
-      case LazItemType::kRgb12:
-        decoders.push_back(std::make_unique<Rgb12>(first));
-        break;
-      case LazItemType::kByte:
-        decoders.push_back(std::make_unique<Bytes>(first, item.size));
-        break;
-      default:
-        throw LazCorrupt{"item " + LazItemName(item) + " in a pointwise chunk"};
-    }
-    offsets.push_back(at);
+    const auto type = static_cast<LazItemType>(item.type);
+    const bool in_order = type == LazItemType::kPoint10   ? at == 0
+                          : type == LazItemType::kGpsTime11 ? at == 20 && !gps && !rgb && extra == 0
+                          : type == LazItemType::kRgb12     ? !rgb && extra == 0
+                          : type == LazItemType::kByte      ? extra == 0
+                                                            : false;
+    if (!in_order) throw LazCorrupt{"item " + LazItemName(item) + " at byte " + std::to_string(at) +
+                                    " of a pointwise record (expected POINT10, GPSTIME11, RGB12, BYTE in that order)"};
+    gps |= type == LazItemType::kGpsTime11;
+    rgb |= type == LazItemType::kRgb12;
+    if (type == LazItemType::kByte) extra = item.size;
     at += item.size;
   }
   LazDecoder dec;
   dec.Init(bytes);
-  for (size_t p = 1; p < count; ++p) {
-    unsigned char* r = out + p * record;
-    for (size_t i = 0; i < decoders.size(); ++i) decoders[i]->Read(dec, r + offsets[i]);
-  }
+  if (gps && rgb)
+    DecodeRest<true, true>(dec, count, record, extra, out);
+  else if (gps)
+    DecodeRest<true, false>(dec, count, record, extra, out);
+  else if (rgb)
+    DecodeRest<false, true>(dec, count, record, extra, out);
+  else
+    DecodeRest<false, false>(dec, count, record, extra, out);
 }
 
 }  // namespace voxfuse::io::detail

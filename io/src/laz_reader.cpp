@@ -89,13 +89,22 @@ LazReader& LazReader::operator=(LazReader&&) noexcept = default;
 
 const LasHeaderInfo& LazReader::header() const { return impl_->header; }
 std::uint64_t LazReader::chunk_count() const { return impl_->chunks.size(); }
+std::uint64_t LazReader::largest_chunk_points() const {
+  std::uint64_t most = 0;
+  for (const auto& c : impl_->chunks) most = std::max(most, c.point_count);
+  return most;
+}
+size_t LazReader::chunks_per_batch() const {
+  const LazReadConfig& c = impl_->config;
+  return c.chunks_per_batch > 0 ? c.chunks_per_batch : 2 * static_cast<size_t>(ThreadCount(c.num_threads));
+}
 
 bool LazReader::Next(std::string& records) {
   Impl& d = *impl_;
   records.clear();
   if (d.next_chunk >= d.chunks.size()) return false;
   const int threads = ThreadCount(d.config.num_threads);
-  const size_t batch = d.config.chunks_per_batch > 0 ? d.config.chunks_per_batch : 2 * static_cast<size_t>(threads);
+  const size_t batch = chunks_per_batch();
   const size_t begin = d.next_chunk, end = std::min(d.chunks.size(), begin + batch);
   d.next_chunk = end;
 

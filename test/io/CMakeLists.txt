@@ -5,7 +5,7 @@ voxfuse_add_test(test_io
   DEPS voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
 # DEM files (GeoTIFF, 16-bit PNG, hillshade, map files) from maps that fusion builds.
 if(TARGET voxfuse::fusion)
-  voxfuse_add_test(test_dem_io SOURCES test_dem_io.cpp DEPS voxfuse::fusion voxfuse::io)
+  voxfuse_add_test(test_dem_io SOURCES test_dem_io.cpp test_las_dem.cpp DEPS voxfuse::fusion voxfuse::io)
 endif()
 # LAZ decoding against the uncompressed twins in ../shared/data/laz_las_pairs.
 voxfuse_add_test(test_laz SOURCES test_laz.cpp DEPS voxfuse::io voxfuse::core)

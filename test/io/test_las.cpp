@@ -1,3 +1,4 @@
+#include <voxfuse/core/error.hpp>
 #include <voxfuse/io/las.hpp>
 
 #include "io_test_util.hpp"
@@ -161,7 +162,8 @@ TEST(Las, MalformedFilesNameFile) {
   std::string laz = good;
   laz[104] = static_cast<char>(laz[104] | 0x80);
   test::WriteBytes(dir / "c.las", laz);
-  ExpectErrorNaming([&] { ReadLas(dir / "c.las"); }, dir / "c.las", "LAZ compressed");
+  // Bit 0x80 without a LASzip VLR is not LAZ: an unknown format byte, named.
+  ExpectErrorNaming([&] { ReadLas(dir / "c.las"); }, dir / "c.las", "format byte 129: bit 0x80 marks LAZ");
   test::WriteBytes(dir / "renamed.laz", good);
   ExpectErrorNaming([&] { ReadLas(dir / "renamed.laz"); }, dir / "renamed.laz", "not supported");
   test::WriteBytes(dir / "text.las", "x y z\n1 2 3\n");
@@ -179,6 +181,113 @@ TEST(Las, MalformedFilesNameFile) {
   std::memcpy(&counts[107], &legacy, 4);
   test::WriteBytes(dir / "counts.las", counts);
   ExpectErrorNaming([&] { ReadLas(dir / "counts.las"); }, dir / "counts.las", "disagree");
+}
+
+// Issue 15: format 99 (bit 6 set) and other unknown bytes are unknown formats, never "LAZ compressed".
+TEST(Las, UnknownFormatBytesAreNamed) {
+  const auto dir = test::ScratchDir("las_format_byte");
+  const std::string good = MakeLas(2, 1, {{1, 2, 3}}, Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Zero());
+  for (const int byte : {99, 64, 11, 127, 0x80 | 11, 0xFF}) {
+    std::string bytes = good;
+    bytes[104] = static_cast<char>(byte);
+    const fs::path file = dir / ("f" + std::to_string(byte) + ".las");
+    test::WriteBytes(file, bytes);
+    ExpectErrorNaming([&] { ReadLas(file); }, file, "unknown or unsupported LAS point data format " + std::to_string(byte));
+    try {
+      ReadLas(file);
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).find("LAZ compressed"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Policy (LasStreamConfig): a point outside the header bounds by more than one scale step fails the file.
+TEST(Las, PointsOutsideHeaderBoundsAreRejected) {
+  const auto dir = test::ScratchDir("las_bounds");
+  const Eigen::Vector3d scale = Eigen::Vector3d::Constant(0.01);
+  const std::vector<Eigen::Vector3i> xyz = {{0, 0, 0}, {100, 200, 300}, {50, 60, 70}};
+  std::string bytes = MakeLas(2, 1, xyz, scale, Eigen::Vector3d::Zero());
+  test::WriteBytes(dir / "ok.las", bytes);
+  EXPECT_EQ(ReadLas(dir / "ok.las").size(), 3u);
+  // One scale step of slack (bounds rounded to the resolution): x = 101 is 1.01, max x 1.00 - accepted.
+  const std::int32_t edge = 101, beyond = 102;
+  const size_t third_x = 227 + 2 * 28;
+  std::memcpy(&bytes[third_x], &edge, 4);
+  test::WriteBytes(dir / "edge.las", bytes);
+  EXPECT_EQ(ReadLas(dir / "edge.las").size(), 3u);
+  std::memcpy(&bytes[third_x], &beyond, 4);
+  test::WriteBytes(dir / "out.las", bytes);
+  ExpectErrorNaming([&] { ReadLas(dir / "out.las"); }, dir / "out.las", "point 2 at (1.02");
+  // Random records under a valid header: rejected, by ReadLas and by the record copier alike.
+  std::string noise = MakeLas(2, 1, std::vector<Eigen::Vector3i>(50, Eigen::Vector3i(5, 5, 5)), scale,
+                              Eigen::Vector3d::Zero());
+  std::uint32_t state = 12345;
+  for (size_t i = 227; i < noise.size(); ++i) {
+    state = state * 1664525u + 1013904223u;
+    noise[i] = static_cast<char>(state >> 24);
+  }
+  test::WriteBytes(dir / "noise.las", noise);
+  ExpectErrorNaming([&] { ReadLas(dir / "noise.las"); }, dir / "noise.las", "outside the header bounds");
+  ExpectErrorNaming([&] { WriteLasRecordsOf(dir / "noise.las", dir / "copy.las"); }, dir / "noise.las",
+                    "outside the header bounds");
+}
+
+// A header counting more points than the file can hold fails before any point buffer is allocated: 2^40 records
+// of 30 bytes would be 33 TB, so reaching an allocation would throw std::bad_alloc, not this error.
+TEST(Las, HugeHeaderCountFailsBeforeAllocating) {
+  const auto dir = test::ScratchDir("las_count");
+  std::string bytes = MakeLas(4, 6, {{1, 2, 3}, {4, 5, 6}}, Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Zero());
+  const std::uint64_t huge = 1ull << 40;
+  std::memcpy(&bytes[247], &huge, 8);
+  test::WriteBytes(dir / "huge.las", bytes);
+  ExpectErrorNaming([&] { ReadLas(dir / "huge.las"); }, dir / "huge.las", "header counts 1099511627776 points, file holds 2");
+  ExpectErrorNaming([&] { LasPointReader reader(dir / "huge.las"); }, dir / "huge.las", "truncated LAS");
+}
+
+// LasPointReader streams the records in batches no larger than configured, in file order.
+TEST(Las, StreamingReaderBatchesAreBounded) {
+  VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.las");
+  const fs::path file = test::DataPath("laz_las_pairs/simple.las");
+  const std::string bytes = test::ReadBytes(file);
+  LasStreamConfig config;
+  config.las_batch_points = 100;
+  LasPointReader reader(file, config);
+  EXPECT_EQ(reader.batch_point_bound(), 100u);
+  std::string records, all;
+  size_t batches = 0;
+  while (reader.NextRecords(records)) {
+    ++batches;
+    all += records;
+    EXPECT_LE(records.size(), 100u * 34u);
+  }
+  EXPECT_EQ(batches, 11u);  // 1065 points: 10 full batches and 65
+  EXPECT_EQ(reader.points_read(), 1065u);
+  EXPECT_EQ(reader.peak_batch_points(), 100u);
+  std::uint32_t offset;
+  std::memcpy(&offset, bytes.data() + 96, 4);
+  EXPECT_TRUE(all == bytes.substr(offset, 1065 * 34));
+  // Next(LasCloud&) batches concatenate to ReadLas (colours raw in batches, scaled by ReadLas).
+  const LasCloud whole = ReadLas(file);
+  LasPointReader again(file, config);
+  LasCloud batch;
+  size_t i = 0;
+  std::vector<Eigen::Vector3f> raw;
+  while (again.Next(batch)) {
+    EXPECT_EQ(batch.origin, whole.origin);
+    for (size_t q = 0; q < batch.size(); ++q, ++i) {
+      ASSERT_EQ(batch.points[q], whole.points[i]);
+      ASSERT_EQ(batch.classification[q], whole.classification[i]);
+      ASSERT_EQ(batch.gps_time[q], whole.gps_time[i]);
+      raw.push_back(batch.colors[q]);
+    }
+  }
+  EXPECT_EQ(i, 1065u);
+  // ReadLas scales by the whole file's range: 8-bit colours (this file) by 255, 16-bit by 65535.
+  float most = 0.0f;
+  for (const auto& c : raw) most = std::max(most, c.maxCoeff());
+  const float full = most > 255.0f ? 65535.0f : 255.0f;
+  for (size_t q = 0; q < raw.size(); ++q) ASSERT_EQ(raw[q] / full, whole.colors[q]);
+  EXPECT_TRUE(batch.points.empty());
 }
 
 }  // namespace

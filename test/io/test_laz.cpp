@@ -137,6 +137,36 @@ TEST(Laz, MultiChunkFilesDecodeInOrder) {
   }
 }
 
+// LasPointReader streams a LAZ file a few chunks at a time: the peak batch is bounded by the configured chunks,
+// not by the file (48 chunks of 1065 points, batches of 2 chunks), and the records are the twin's.
+TEST(Laz, StreamingPeakIsBoundedByChunks) {
+  VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.laz");
+  const auto dir = test::ScratchDir("laz_stream");
+  const std::string las = test::ReadBytes(test::DataPath("laz_las_pairs/simple.las"));
+  std::uint32_t point_offset;
+  std::memcpy(&point_offset, las.data() + 96, 4);
+  const std::string one = las.substr(point_offset, 1065 * 34);
+  const fs::path file = dir / "48.laz";
+  test::WriteBytes(file, test::RepeatLazChunk(test::ReadBytes(test::DataPath("laz_las_pairs/simple.laz")), 48, true));
+  for (const int threads : {1, 2}) {
+    LasStreamConfig config;
+    config.num_threads = threads;
+    config.laz_chunks_per_batch = 2;
+    LasPointReader reader(file, config);
+    EXPECT_EQ(reader.batch_point_bound(), 2u * 1065u);
+    std::string records;
+    size_t batches = 0;
+    while (reader.NextRecords(records)) {
+      ASSERT_EQ(records.size(), 2 * one.size());
+      EXPECT_TRUE(records.compare(0, one.size(), one) == 0 && records.compare(one.size(), one.size(), one) == 0);
+      ++batches;
+    }
+    EXPECT_EQ(batches, 24u);
+    EXPECT_EQ(reader.points_read(), 48u * 1065u);
+    EXPECT_EQ(reader.peak_batch_points(), 2u * 1065u);  // 1/24 of the file
+  }
+}
+
 // ReadLas takes .laz like .las: the same cloud, header and georeferencing.
 TEST(Laz, ReadLasDecodesLaz) {
   VOXFUSE_REQUIRE_DATA("laz_las_pairs/simple.laz");

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,11 +56,59 @@ struct LasReadConfig {
   std::optional<Eigen::Vector3d> origin;  ///< local origin [file units]; default: floor of the header minimum
 };
 
-/// Reads a LAS file, or a LAZ file (point format byte with bit 7 set, decoded by LazReader, see io/laz.hpp).
-/// Coordinates = int32 record * scale + offset (header), then minus the origin.
-/// @throw voxfuse::Error naming the file when it is missing, not LAS ("LASF"), an unknown point format, has a
-/// record length shorter than the format needs, or holds fewer point records than the header counts
-/// (truncated); for LAZ also as LazReader throws (a LAZ item or version this decoder does not support, a bad
+/// Bounds policy of every LAS/LAZ reader here: a point whose world coordinate lies outside the header's bounds
+/// by more than one scale step (writers may round the bounds to the coordinate resolution) is rejected with an
+/// error naming the file and the point: such records are corrupt, or the header does not describe them.
+/// Headers with non-finite bounds are not checked.
+struct LasStreamConfig {
+  LasReadConfig read;
+  size_t las_batch_points = 65536;  ///< uncompressed LAS: records per batch, >= 1 (LAZ: one LazReader batch)
+  int num_threads = 0;              ///< LAZ chunks decoded in parallel; 0 = voxfuse::ThreadCount default
+  size_t laz_chunks_per_batch = 0;  ///< LAZ chunks per batch; 0 = 2 per thread (LazReadConfig)
+};
+
+/// Streams the points of a LAS or LAZ file in file order, batch by batch, in memory bounded by the batch: for
+/// LAS `las_batch_points` records, for LAZ `laz_chunks_per_batch` chunks (at most batch_point_bound() points).
+/// The one way every reader here gets its records (ReadLas, WriteLasRecordsOf, `voxfuse dem`). Not thread-safe.
+class LasPointReader {
+ public:
+  /// Reads the header (and for LAZ the LASzip VLR and chunk table).
+  /// @throw voxfuse::Error naming the file as ReadLas does, including a header point count larger than the
+  /// file can hold (before any point buffer is allocated).
+  explicit LasPointReader(const std::filesystem::path& file, const LasStreamConfig& config = {});
+  ~LasPointReader();
+  LasPointReader(LasPointReader&&) noexcept;
+  LasPointReader& operator=(LasPointReader&&) noexcept;
+
+  const LasHeaderInfo& header() const;
+  /// Local origin subtracted from every point (LasCloud::origin).
+  const Eigen::Vector3d& origin() const;
+
+  /// Replaces `records` with the next batch of raw point records (header().record_length bytes each); false,
+  /// `records` empty, after the last. @throw voxfuse::Error naming the file: truncated data, a corrupt LAZ
+  /// chunk, a point outside the header bounds (see LasStreamConfig).
+  bool NextRecords(std::string& records);
+  /// The next batch as a LasCloud (points relative to origin(), header set). Colours are the raw 16-bit
+  /// values (0-65535), not scaled to [0, 1]: the scale depends on the whole file (ReadLas applies it).
+  bool Next(LasCloud& batch);
+
+  std::uint64_t points_read() const;
+  /// Most points one batch held so far: the streaming memory counter, never above batch_point_bound().
+  std::uint64_t peak_batch_points() const;
+  /// Upper bound of a batch's points: las_batch_points, or the LAZ batch's chunks times the largest chunk.
+  std::uint64_t batch_point_bound() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Reads a LAS file, or a LAZ file (a point format byte 0-10 with bit 0x80 set and a LASzip VLR, decoded by
+/// LazReader, see io/laz.hpp), through LasPointReader. Coordinates = int32 record * scale + offset (header),
+/// then minus the origin.
+/// @throw voxfuse::Error naming the file when it is missing, not LAS ("LASF"), an unknown or unsupported point
+/// format byte (named), has a record length shorter than the format needs, holds fewer point records than the
+/// header counts (truncated), or a point outside the header bounds (see LasStreamConfig); for LAZ also as LazReader throws (a LAZ item or version this decoder does not support, a bad
 /// LASzip VLR, chunk table or chunk), and for a .laz file whose points are not compressed ("not supported").
 LasCloud ReadLas(const std::filesystem::path& file, const LasReadConfig& config = {});
 

@@ -34,6 +34,10 @@ class LazReader {
   /// Header fields as ReadLas reports them; point_format without the compression bit.
   const LasHeaderInfo& header() const;
   std::uint64_t chunk_count() const;
+  /// Points of the largest chunk: a batch holds at most chunks_per_batch times this many.
+  std::uint64_t largest_chunk_points() const;
+  /// Chunks per Next() as configured (chunks_per_batch, or 2 per thread).
+  size_t chunks_per_batch() const;
 
   /// Replaces `records` with the next batch of points in file order (header().record_length bytes each, LAS
   /// layout); false, with `records` empty, once every point was returned.
