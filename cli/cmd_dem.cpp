@@ -58,6 +58,8 @@ int Run(const std::vector<std::string>& raw) {
        {"cloud", "PCD or PLY cloud in world coordinates, repeatable", true, true, ""},
        {"map", "a fused TSDF volume (.vdb: DEM from its zero crossings) or a saved DEM (dem.vdb)", true, false, ""},
        {"cell", "DEM cell size in the input's horizontal unit (m, or ft for a feet LAS)", true, false, ""},
+       {"max-raster-cells", "refuse a raster of more cells than this (before allocating it)", true, false,
+        std::to_string(io::kDefaultMaxDemRasterCells)},
        {"class", "LAS only: keep points of this ASPRS class (2 = ground)", true, false, ""},
        {"out", "output folder (created): dem.tif, dem.png (+ .json scale), hillshade.png, dem.vdb", true, false, ""},
        {"epsg", "projected CRS code for the GeoTIFF", true, false, "from the LAS header, else user-defined"},
@@ -78,6 +80,10 @@ int Run(const std::vector<std::string>& raw) {
   const int sources = args.Has("kitti") + args.Has("las") + args.Has("cloud") + args.Has("map");
   if (sources != 1) throw UsageError("give exactly one of --kitti, --las, --cloud, --map");
   const double cell = args.GetPositive("cell");
+  // OpenVDB's transforms need scales above 1e-6; a cell beyond 1e6 units holds a continent.
+  if (!(cell >= 1e-4 && cell <= 1e6)) throw UsageError("--cell must be in [1e-4, 1e6], got " + args.Get("cell"));
+  const long max_raster_cells = args.GetInt("max-raster-cells");
+  if (max_raster_cells < 1) throw UsageError("--max-raster-cells must be >= 1");
   const fs::path out = args.Get("out");
   if (args.Has("class") && !args.Has("las")) throw UsageError("--class applies to --las input only");
   CloudIntegrationConfig config;
@@ -158,11 +164,31 @@ int Run(const std::vector<std::string>& raw) {
     totals.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     for (const auto& c : map.cells()) totals.points += c.count;
   }
-  if (map.empty()) throw Error("voxfuse dem: no point fell on the map (check --class and the input files)");
+  if (map.empty()) {
+    std::string inputs;
+    for (const char* flag : {"kitti", "las", "cloud", "map"})
+      for (const auto& f : args.All(flag)) inputs += (inputs.empty() ? "" : ", ") + f;
+    throw Error("voxfuse dem: no point of " + inputs + " fell on the map (non-finite, beyond --max-range, or " +
+                "filtered by --class)");
+  }
 
+  // The raster spans the observed cells' box; refuse an absurd one before its grids and bands are built (sparse
+  // cells far apart cost a grid leaf each).
+  std::int64_t i0 = map.keys().front().i, i1 = i0, j0 = map.keys().front().j, j1 = j0;
+  for (const auto& k : map.keys()) i0 = std::min<std::int64_t>(i0, k.i), i1 = std::max<std::int64_t>(i1, k.i),
+                                    j0 = std::min<std::int64_t>(j0, k.j), j1 = std::max<std::int64_t>(j1, k.j);
+  if (static_cast<double>(i1 - i0 + 1) * static_cast<double>(j1 - j0 + 1) > static_cast<double>(max_raster_cells))
+    throw Error("voxfuse dem: --cell " + args.Get("cell") + " gives a raster of " + std::to_string(i1 - i0 + 1) +
+                " x " + std::to_string(j1 - j0 + 1) + " cells, more than --max-raster-cells " +
+                std::to_string(max_raster_cells) + " (larger cells, or tiles)");
   fs::create_directories(out);
   const openvdb::GridPtrVec grids = ElevationMapToGrids(map);
-  const io::DemRaster dem = io::DemRasterFromGrids(grids, epsg);
+  io::DemRaster dem;
+  try {
+    dem = io::DemRasterFromGrids(grids, epsg, static_cast<size_t>(max_raster_cells));
+  } catch (const Error& e) {
+    throw Error("voxfuse dem: --cell " + args.Get("cell") + ": " + e.what() + "; see --max-raster-cells");
+  }
   io::WriteDemGeoTiff(out / "dem.tif", dem);
   io::WriteDemPng16(out / "dem.png", dem);
   io::WriteHillshadePng(out / "hillshade.png", dem);

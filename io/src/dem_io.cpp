@@ -33,7 +33,7 @@ std::string Number(double v) {
 
 }  // namespace
 
-DemRaster DemRasterFromGrids(const openvdb::GridPtrVec& grids, int epsg) {
+DemRaster DemRasterFromGrids(const openvdb::GridPtrVec& grids, int epsg, std::size_t max_cells) {
   const auto mean = Layer(grids, "mean_m");
   const auto variance = Layer(grids, "variance_m2");
   const auto cell_meta = mean->getMetadata<openvdb::DoubleMetadata>("cell_size_m");
@@ -44,6 +44,10 @@ DemRaster DemRasterFromGrids(const openvdb::GridPtrVec& grids, int epsg) {
   const double c = cell_meta->value();
   const openvdb::Vec3d o = origin_meta->value();
   const openvdb::CoordBBox box = mean->evalActiveVoxelBoundingBox();
+  const double cells = static_cast<double>(box.dim().x()) * static_cast<double>(box.dim().y());
+  if (cells > static_cast<double>(max_cells))
+    throw Error("elevation map: raster of " + std::to_string(box.dim().x()) + " x " + std::to_string(box.dim().y()) +
+                " cells exceeds the limit of " + std::to_string(max_cells) + " cells (larger cells, or tiles)");
   DemRaster dem;
   GeoRaster& r = dem.raster;
   r.width = box.dim().x();

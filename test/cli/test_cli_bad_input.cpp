@@ -466,6 +466,7 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
       {"--voxel 0", "--voxel", "0"},         {"--voxel -1", "--voxel", "-1"},
       {"--voxel nan", "--voxel", "nan"},     {"--voxel 1e9", "--voxel", "1e9"},
       {"--cell 0", "--cell", "0"},           {"--cell 1e-6", "--cell", "1e-6"},
+      {"--cell 1e-3 (raster 10^10)", "--cell", "1e-3"},
       {"--trunc < voxel", "--trunc", "0.01"}, {"--threads 100000", "--threads", "100000"},
       {"unknown flag", "--no-such-flag", ""}, {"--out is a file", "--out", "{FILE}"}};
   for (const auto& p : params) {

@@ -19,10 +19,16 @@ struct DemRaster {
   size_t observed_cells = 0;
 };
 
+/// Largest raster DemRasterFromGrids builds by default: 2^26 cells (an 8192 x 8192 tile, 512 MB for the two float
+/// bands). Larger surveys go in tiles (python: voxfuse.distributed.dem_tiles).
+inline constexpr std::size_t kDefaultMaxDemRasterCells = std::size_t{1} << 26;
+
 /// Converts the "mean_m"/"variance_m2" grids (and their metadata) to a raster covering the observed cells;
 /// elevation = origin z + mean, in double, narrowed to float32; `epsg` 0 = user-defined CRS.
-/// @throw voxfuse::Error when a layer or the DEM metadata is missing, or no cell is observed.
-DemRaster DemRasterFromGrids(const openvdb::GridPtrVec& grids, int epsg = 0);
+/// @throw voxfuse::Error when a layer or the DEM metadata is missing, no cell is observed, or the raster would
+/// hold more than `max_cells` cells (checked before allocating; message "raster of W x H cells").
+DemRaster DemRasterFromGrids(const openvdb::GridPtrVec& grids, int epsg = 0,
+                             std::size_t max_cells = kDefaultMaxDemRasterCells);
 
 /// Writes the elevation map grids as an OpenVDB file (full float precision; atomic).
 /// @throw voxfuse::Error naming the file when it cannot be written or the grids are not a DEM.
