@@ -409,7 +409,7 @@ Cell Check(const std::vector<std::string>& args, const std::string& names, Expec
     if (refused && o.output.find(names) == std::string::npos) why << "message does not name '" << names << "'; ";
     if (refused && o.output.find("voxel_size_m") != std::string::npos) why << "message names an internal field; ";
   }
-  if (!kept.empty() && (!fs::exists(out / kept) || Slurp(out / kept) != kept_bytes))
+  if (refused && !kept.empty() && (!fs::exists(out / kept) || Slurp(out / kept) != kept_bytes))
     why << "existing " << kept << " changed; ";
   if (refused) {
     const auto stray = StrayFiles(out, kept);
@@ -507,8 +507,9 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
       }
       // An --out that is a file may be named by its path instead of the flag.
       const std::string names = p.flag == "--out" && command.name == "convert" ? file.string() : p.flag;
-      // 1e9 voxels or 1e-6 cells may also be a valid (if useless) run; everything else must be refused.
-      const Expect expect = (p.value == "1e9") ? Expect::kEither : Expect::kRefused;
+      // A 1e9 m voxel or 1 mm cells may also be a valid (if useless) run when the result stays within the
+      // limits (a DEM of a small map); everything else must be refused.
+      const Expect expect = (p.value == "1e9" || p.value == "1e-3") ? Expect::kEither : Expect::kRefused;
       const Cell cell = Check(args, names, expect, out, command.kept, map_bytes);
       cells[{p.name, command.name}] = cell;
       if (!cell.failure.empty()) failures.push_back(command.name + " / " + p.name + ": " + cell.failure);
