@@ -1,4 +1,4 @@
-# libFuzzer targets, one per reader (fuzz_<name>.cpp), built in the sanitizer build (clang with
+# libFuzzer targets, one per reader (fuzz_<name>.cpp), built by scripts/fuzz.sh in build-fuzz/ (clang with
 # -fsanitize=fuzzer-no-link on every library, so coverage reaches the readers). Seeds: corpus/<name>/.
 # scripts/fuzz.sh builds and runs them.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT VOXFUSE_SANITIZE MATCHES "fuzzer")

@@ -1,21 +1,31 @@
 #!/usr/bin/env bash
-# Fuzzes every reader for SECONDS each (default 60) with libFuzzer, under ASan + UBSan, in the sanitizer build
-# (scripts/test_sanitizers.sh builds it). Seeds: fuzz/corpus/<target>/ plus, when present, the real files of
-# $VOXFUSE_DATA_DIR (default ../shared/data). The growing corpus stays in build-sanitize/fuzz/corpus/<target>;
-# a crash, hang (> 10 s per input) or memory use over 1 GB leaves its input in build-sanitize/fuzz/findings/ and
-# fails the run. Each finding becomes a fix and a file under test/io/fuzz_regressions/<target>/.
+# Fuzzes every reader for SECONDS each (default 60) with libFuzzer, under ASan + UBSan, in its own clang build
+# (build-fuzz/: every library with libFuzzer's coverage, -fsanitize=fuzzer-no-link; only the fuzz targets and what
+# they link are built). Seeds: fuzz/corpus/<target>/ plus, when present, the real files of $VOXFUSE_DATA_DIR
+# (default ../shared/data). The growing corpus stays in build-fuzz/fuzz/corpus/<target>; a crash, hang (> 10 s per
+# input) or memory use over 1 GB leaves its input in build-fuzz/fuzz/findings/ and fails the run. Each finding
+# becomes a fix and a file under test/io/fuzz_regressions/<target>/, which the normal suite reads.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 export OMP_WAIT_POLICY=PASSIVE
-build=build-sanitize
-if [ ! -f "$build/CMakeCache.txt" ] || ! grep -q 'VOXFUSE_BUILD_FUZZERS:BOOL=ON' "$build/CMakeCache.txt"; then
-  bash scripts/test_sanitizers.sh --build-only
+bash scripts/install_deps.sh
+build=build-fuzz
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
+flags="-O1 -g1 -DNDEBUG"
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="$flags" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$flags" "${launcher[@]}" \
+  -DVOXFUSE_SANITIZE=address,undefined,fuzzer-no-link -DVOXFUSE_BUILD_FUZZERS=ON -DVOXFUSE_BUILD_TESTS=OFF \
+  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target fuzzers
 data=${VOXFUSE_DATA_DIR:-$PWD/../shared/data}
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:allocator_may_return_null=1
-export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# TBB's concurrent_hash_map (inside OpenVDB's accessor registry) casts a sentinel pointer: clang's alignment
+# check flags it in TBB's header, not in voxfuse.
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$PWD/fuzz/ubsan.supp
 
 # Real files that seed a target, by target name (globs under $data; missing ones are skipped).
 real_seeds() {

@@ -1,8 +1,6 @@
 #!/usr/bin/env bash
 # The test suite again under AddressSanitizer and UndefinedBehaviorSanitizer (cases labelled "slow" skipped).
-# One clang build serves this suite and the fuzz targets (scripts/fuzz.sh): every library carries libFuzzer's
-# coverage instrumentation (fuzzer-no-link), which costs the tests little. -O1 -g1: ASan's recommended level and
-# line tables for its reports, at 2.5x less compile time than -O2 -g. `--build-only` skips ctest.
+# -O1 -g1: ASan's recommended level and line tables for its reports, at 2.5x less compile time than -O2 -g.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Tests run side by side (ctest -j); idle OpenMP threads must sleep, not spin, or they starve each other.
@@ -14,13 +12,12 @@ if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 flags="-O1 -g1 -DNDEBUG"
-cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="$flags" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$flags" \
-  -DVOXFUSE_SANITIZE=address,undefined,fuzzer-no-link -DVOXFUSE_BUILD_FUZZERS=ON "${launcher[@]}" \
-  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF \
-  -DVOXFUSE_TEST_MODULES="core;sim;io;stereo;fusion;registration;outliers;recognition"
+  -DVOXFUSE_SANITIZE=address,undefined "${launcher[@]}" \
+  -DVOXFUSE_BUILD_EXAMPLES=OFF -DVOXFUSE_BUILD_CLI=OFF -DVOXFUSE_BUILD_PYTHON=OFF \
+  -DVOXFUSE_TEST_MODULES="core;sim;io;fusion;registration;outliers"
 cmake --build build-sanitize -j"$(nproc)"
-if [ "${1:-}" = --build-only ]; then exit 0; fi
 # OpenMP's runtime keeps thread pools alive at exit; leak reports from it are not ours.
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -3,6 +3,7 @@
 // that codes a correction to a prediction as (bit count k, k low bits).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -195,7 +196,8 @@ inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
   if (m.table_size != 0) {
     // The table brackets the symbol; a short binary search finishes.
     const std::uint32_t dv = value_ / (length_ >>= 15);
-    const std::uint32_t t = dv >> m.table_shift;
+    // A valid stream keeps value_ < length_, so dv < 2^15 and t <= table_size; a corrupt one may not.
+    const std::uint32_t t = std::min(dv >> m.table_shift, m.table_size);
     sym = m.decoder_table[t];
     std::uint32_t n = m.decoder_table[t + 1] + 1;
     // Branch-free bisection: the comparisons are data-dependent coin flips a predictor cannot learn.
