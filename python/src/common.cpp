@@ -109,6 +109,15 @@ Pose PoseFromObject(const py::handle& obj, const char* name) {
   return pose;
 }
 
+std::vector<Pose> PosesFromArray(const py::handle& obj, const char* name) {
+  const auto a = py::array_t<double, py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4)
+    throw py::value_error(std::string(name) + " must have shape (N, 4, 4)");
+  std::vector<Pose> poses;
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) poses.push_back(PoseFromObject(py::array(a[py::int_(i)]), name));
+  return poses;
+}
+
 py::array_t<double> PoseToArray(const Pose& pose) {
   py::array_t<double> a({4, 4});
   auto w = a.mutable_unchecked<2>();

@@ -32,6 +32,8 @@ std::vector<Eigen::Vector3d> PointsFromArray(const py::handle& obj, const char* 
 std::vector<Eigen::Vector3f> ColorsFromArray(const py::handle& obj, const char* name, size_t expected_rows);
 /// A 4x4 rigid transform (rotation orthonormal within 1e-5, last row 0 0 0 1). None -> identity.
 Pose PoseFromObject(const py::handle& obj, const char* name);
+/// An (N, 4, 4) array of such transforms.
+std::vector<Pose> PosesFromArray(const py::handle& obj, const char* name);
 /// A 4x4 float64 array (copied: 128 bytes).
 py::array_t<double> PoseToArray(const Pose& pose);
 /// A 3-vector of finite floats.

@@ -31,15 +31,6 @@ py::array PosesToArray(const std::vector<Pose>& poses) {
   return OwningArray(std::move(flat), {static_cast<py::ssize_t>(poses.size()), 4, 4});
 }
 
-std::vector<Pose> PosesFromArray(const py::handle& obj, const char* name) {
-  const auto a = py::array_t<double, py::array::forcecast>::ensure(obj);
-  if (!a || a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4)
-    throw py::value_error(std::string(name) + " must have shape (N, 4, 4)");
-  std::vector<Pose> poses;
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) poses.push_back(PoseFromObject(py::array(a[py::int_(i)]), name));
-  return poses;
-}
-
 py::tuple TrajectoryTuple(const io::Trajectory& t) {
   std::vector<double> stamps = t.timestamps;
   const auto n = static_cast<py::ssize_t>(stamps.size());

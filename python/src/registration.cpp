@@ -228,16 +228,8 @@ void BindRegistration(py::module_& m) {
   m.def(
       "evaluate_trajectory",
       [](const py::handle& estimated, const py::handle& ground_truth, int rpe_delta) {
-        const auto to_poses = [](const py::handle& obj, const char* name) {
-          const auto a = py::array_t<double, py::array::forcecast>::ensure(obj);
-          if (!a || a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4)
-            throw py::value_error(std::string(name) + " must have shape (N, 4, 4)");
-          std::vector<Pose> poses;
-          for (py::ssize_t i = 0; i < a.shape(0); ++i) poses.push_back(PoseFromObject(py::array(a[py::int_(i)]), name));
-          return poses;
-        };
-        const TrajectoryErrors e =
-            EvaluateTrajectory(to_poses(estimated, "estimated"), to_poses(ground_truth, "ground_truth"), rpe_delta);
+        const TrajectoryErrors e = EvaluateTrajectory(PosesFromArray(estimated, "estimated"),
+                                                      PosesFromArray(ground_truth, "ground_truth"), rpe_delta);
         py::dict d;
         d["pairs"] = e.pairs;
         d["T_gt_est"] = PoseToArray(e.T_gt_est);

@@ -149,14 +149,22 @@ def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None
     return index
 
 
-def _vrt(index):
-    """A GDAL VRT mosaic of the tiles: every tile is a SimpleSource placed by its top-left corner."""
+def _mosaic_extent(index):
+    """Top-left corner (x, y) and size in cells (width, height) of the box holding every tile."""
     c = index["cell_size"]
     tiles = index["tiles"]
     x0 = min(t["top_left_x"] for t in tiles)
     y0 = max(t["top_left_y"] for t in tiles)
     width = max(round((t["top_left_x"] - x0) / c) + t["width"] for t in tiles)
     height = max(round((y0 - t["top_left_y"]) / c) + t["height"] for t in tiles)
+    return x0, y0, width, height
+
+
+def _vrt(index):
+    """A GDAL VRT mosaic of the tiles: every tile is a SimpleSource placed by its top-left corner."""
+    c = index["cell_size"]
+    tiles = index["tiles"]
+    x0, y0, width, height = _mosaic_extent(index)
     srs = f"  <SRS>EPSG:{index['epsg']}</SRS>\n" if index["epsg"] else ""
     out = [f'<VRTDataset rasterXSize="{width}" rasterYSize="{height}">\n{srs}'
            f"  <GeoTransform>{x0!r}, {c!r}, 0, {y0!r}, 0, {-c!r}</GeoTransform>\n"]
@@ -180,10 +188,7 @@ def mosaic(index, out_dir):
     corner (x, y): what dem.vrt shows, without GDAL."""
     c = index["cell_size"]
     tiles = index["tiles"]
-    x0 = min(t["top_left_x"] for t in tiles)
-    y0 = max(t["top_left_y"] for t in tiles)
-    width = max(round((t["top_left_x"] - x0) / c) + t["width"] for t in tiles)
-    height = max(round((y0 - t["top_left_y"]) / c) + t["height"] for t in tiles)
+    x0, y0, width, height = _mosaic_extent(index)
     out = np.full((height, width), -9999.0, np.float32)
     for t in tiles:
         band = _vf.read_geotiff(os.path.join(out_dir, t["geotiff"]))["bands"][0]
