@@ -183,12 +183,7 @@ int Run(const std::vector<std::string>& raw) {
                 std::to_string(max_raster_cells) + " (larger cells, or tiles)");
   fs::create_directories(out);
   const openvdb::GridPtrVec grids = ElevationMapToGrids(map);
-  io::DemRaster dem;
-  try {
-    dem = io::DemRasterFromGrids(grids, epsg, static_cast<size_t>(max_raster_cells));
-  } catch (const Error& e) {
-    throw Error("voxfuse dem: --cell " + args.Get("cell") + ": " + e.what() + "; see --max-raster-cells");
-  }
+  const io::DemRaster dem = io::DemRasterFromGrids(grids, epsg, static_cast<size_t>(max_raster_cells));
   io::WriteDemGeoTiff(out / "dem.tif", dem);
   io::WriteDemPng16(out / "dem.png", dem);
   io::WriteHillshadePng(out / "hillshade.png", dem);
