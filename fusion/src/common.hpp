@@ -74,7 +74,7 @@ inline LeafView MakeView(const LeafRefs& refs) {
 
 /// Weighted running average of one voxel: D <- (D W + d w) / (W + w), W <- min(W + w, max_weight).
 /// Inactive voxels count as unobserved (W = 0) whatever value they hold. `rgb` may be null.
-inline void UpdateVoxel(const LeafView& leaf, const VoxelCodec& codec, openvdb::Index offset, float sdf, float w,
+inline __attribute__((always_inline)) void UpdateVoxel(const LeafView& leaf, const VoxelCodec& codec, openvdb::Index offset, float sdf, float w,
                         float max_weight, const float* rgb) {
   const bool observed = leaf.mask->isOn(offset);
   const std::int32_t packed = leaf.value[offset];

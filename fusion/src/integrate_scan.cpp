@@ -2,6 +2,7 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -13,15 +14,6 @@ namespace voxfuse {
 namespace {
 
 using fusion_detail::kLeafDim;
-
-/// One valid return in index units (voxel = 1), relative to the sensor's voxel `base`.
-struct Ray {
-  float dir[3];         ///< unit direction
-  float inv_dir[3];     ///< 1 / dir (inf for a zero component)
-  float range;          ///< sensor-to-point distance [voxels]
-  float t0, t1;         ///< the updated band along the ray [voxels]
-  std::uint32_t point;  ///< index into the scan (colour lookup)
-};
 
 /// floor() as an int without a library call (baseline x86-64 has no rounding instruction).
 inline int FloorInt(float x) {
@@ -35,25 +27,31 @@ inline int FloorInt(double x) {
 
 /// Visits the unit cells (floor of the coordinates) that the segment a -> b passes, from a's cell to b's,
 /// stepping exactly |db - da| cells per axis (Amanatides and Woo, with a fixed step count so rounding cannot
-/// loop or overshoot). fn(x, y, z) returns false to stop early.
+/// loop or overshoot). fn(x, y, z, along) gets each cell shifted by `shift` and the running value of
+/// along = along0 + cell . dir (exact up to float rounding: each axis step adds +-dir[k]).
 template <typename Fn>
-void ForEachCell(const float a[3], const float b[3], Fn&& fn) {
+inline __attribute__((always_inline)) void ForEachCell(const float a[3], const float b[3], const int shift[3],
+                                                        const float dir[3], float along0, Fn&& fn) {
   int cell[3], end[3], step[3], left = 0;
-  float t_max[3], t_delta[3];
+  float t_max[3], t_delta[3], d_along[3];
   for (int k = 0; k < 3; ++k) {
     cell[k] = FloorInt(a[k]);
     end[k] = FloorInt(b[k]);
     const float d = b[k] - a[k];
     step[k] = end[k] > cell[k] ? 1 : (end[k] < cell[k] ? -1 : 0);
     left += std::abs(end[k] - cell[k]);
+    d_along[k] = static_cast<float>(step[k]) * dir[k];
     if (step[k] == 0 || d == 0.0f) {
       t_max[k] = INFINITY, t_delta[k] = INFINITY;
     } else {
       t_delta[k] = 1.0f / std::abs(d);
       t_max[k] = (step[k] > 0 ? (cell[k] + 1.0f - a[k]) : (a[k] - cell[k])) * t_delta[k];
     }
+    cell[k] += shift[k];
+    end[k] += shift[k];
   }
-  if (!fn(cell[0], cell[1], cell[2])) return;
+  float along = along0 + cell[0] * dir[0] + cell[1] * dir[1] + cell[2] * dir[2];
+  fn(cell[0], cell[1], cell[2], along);
   for (; left > 0; --left) {
     int k = 0;
     float best = INFINITY;
@@ -61,108 +59,214 @@ void ForEachCell(const float a[3], const float b[3], Fn&& fn) {
       if (cell[j] != end[j] && t_max[j] <= best) best = t_max[j], k = j;
     cell[k] += step[k];
     t_max[k] += t_delta[k];
-    if (!fn(cell[0], cell[1], cell[2])) return;
+    along += d_along[k];
+    fn(cell[0], cell[1], cell[2], along);
   }
 }
 
-/// Clips the parameter interval [t0, t1] of o + t dir to the box [lo, hi]^3; false when it misses.
-inline bool ClipToBox(const float o[3], const float dir[3], const float inv_dir[3], float lo, float hi, float& t0,
-                      float& t1) {
-  for (int k = 0; k < 3; ++k) {
-    if (dir[k] == 0.0f) {
-      if (o[k] < lo || o[k] > hi) return false;
-      continue;
-    }
-    const float inv = inv_dir[k];
-    float a = (lo - o[k]) * inv, b = (hi - o[k]) * inv;
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a), t1 = std::min(t1, b);
+/// A piece of one ray's updated interval, at most kChunk voxels long, so every voxel it updates (and the 8
+/// around the return) lies within 5 voxels of its midpoint: inside the 3^3 leaves around the midpoint's leaf.
+struct Segment {
+  float dir[3];          ///< unit direction
+  float range;           ///< sensor-to-return distance [voxels]
+  float ta, tb;          ///< the piece [ta, tb] of the ray [voxels]
+  std::uint32_t point;   ///< index into the scan (colour lookup)
+  std::uint32_t flags;   ///< kHasReturn | kSkipFirst
+};
+constexpr std::uint32_t kHasReturn = 1;  // also update the 8 voxels around the return
+constexpr std::uint32_t kSkipFirst = 2;  // the first cell belongs to the previous piece of the ray
+constexpr float kChunk = 8.0f;           // [voxels]
+
+/// Splits [t0, t1] (which holds `range`) into pieces of at most kChunk, the one holding the return centred on
+/// it (so the voxels around the return and the band cells beside it are in one piece, and updated once).
+template <typename Emit>
+void SplitRay(float t0, float t1, float range, Emit&& emit) {
+  const float half = 0.5f * kChunk;
+  const float ea = std::max(t0, range - half), eb = std::min(t1, range + half);
+  // Pieces in ray order; each later one skips its first cell, which the previous one ended on.
+  std::uint32_t skip = 0;
+  for (float a = t0; a < ea;) {
+    const float b = std::min(ea, a + kChunk);
+    emit(a, b, skip);
+    skip = kSkipFirst;
+    a = b;
   }
-  return t0 <= t1;
+  emit(ea, eb, skip | kHasReturn);
+  for (float a = eb; a < t1;) {
+    const float b = std::min(t1, a + kChunk);
+    emit(a, b, kSkipFirst);
+    a = b;
+  }
 }
+
+/// Positive remainder of a leaf index modulo 3: leaves of one colour are 3 leaves apart, so the 3^3
+/// neighbourhoods of same-coloured leaves never overlap and can be written in parallel without locks.
+inline int Mod3(int v) { return ((v % 3) + 3) % 3; }
+inline int LeafColor(const openvdb::Coord& origin) {
+  return Mod3(origin.x() >> 3) * 9 + Mod3(origin.y() >> 3) * 3 + Mod3(origin.z() >> 3);
+}
+
+/// Leaves created while one colour is processed; inserted into the tree between colours (the tree is only read
+/// while leaves are written).
+struct NewLeaf {
+  fusion_detail::PackedLeaf* leaf = nullptr;  // null: the packed leaf exists, only its colour leaf is new
+  fusion_detail::ColorLeaf* color = nullptr;
+  openvdb::Coord origin;
+};
 
 struct ScanKernel {
-  const std::vector<Ray>* rays = nullptr;
-  const std::vector<std::uint32_t>* leaf_start = nullptr;  // per leaf: first entry in ray_of
-  const std::vector<std::uint32_t>* ray_of = nullptr;      // rays of each leaf, in ray order
-  const std::vector<Eigen::Vector3f>* colors = nullptr;
+  const Volume* volume = nullptr;
+  const std::vector<Eigen::Vector3f>* colors = nullptr;  // null: no colour
   openvdb::Coord base;          // the sensor's voxel; ray coordinates are relative to it
   float origin[3] = {0, 0, 0};  // sensor position relative to base [voxels]
   float voxel = 0, trunc = 0, max_weight = 0;
   Weighting weighting = Weighting::kConstant;
   bool space_carving = false;
   VoxelCodec codec{1.0};
+  std::int32_t background = 0;
 
-  size_t Run(fusion_detail::LeafBatch& batch, size_t leaf) const {
-    const openvdb::Coord& lo = batch.origin(leaf);
-    // Sensor in leaf-local voxel coordinates: voxel (x, y, z) of the leaf is centred at (x, y, z).
-    const float o[3] = {origin[0] + static_cast<float>(base.x() - lo.x()),
-                        origin[1] + static_cast<float>(base.y() - lo.y()),
-                        origin[2] + static_cast<float>(base.z() - lo.z())};
-    fusion_detail::LeafView view = fusion_detail::MakeView(batch.Acquire(leaf));
+  /// Applies `segs` (in ray order) to the 3^3 leaves around the leaf at `lo`. Returns the voxel updates;
+  /// appends created leaves to `created` and the origins of updated leaves to `touched`.
+  size_t Run(const openvdb::Coord& lo, const Segment* segs, size_t n, std::vector<NewLeaf>& created,
+             std::vector<openvdb::Coord>& touched) const {
+    // One instantiation per mode, so the per-voxel loop carries no mode branches.
+    const bool linear = weighting == Weighting::kLinearDropoff;
+    if (colors) return Apply<true, false, false>(lo, segs, n, created, touched);
+    if (space_carving) return linear ? Apply<false, true, true>(lo, segs, n, created, touched)
+                                     : Apply<false, true, false>(lo, segs, n, created, touched);
+    return linear ? Apply<false, false, true>(lo, segs, n, created, touched)
+                  : Apply<false, false, false>(lo, segs, n, created, touched);
+  }
+
+ private:
+  struct Neighbourhood {
+    std::array<fusion_detail::LeafView, 27> view{};
+    std::array<std::uint32_t, 27> count{};
+  };
+
+  /// Slot (sx, sy, sz in {0, 1, 2}) of the neighbourhood of the leaf at `lo`: the existing leaf, a tile made a
+  /// leaf, or a new leaf (recorded in `created`, inserted by CommitLeaves).
+  __attribute__((noinline)) fusion_detail::LeafView Fetch(const openvdb::Coord& lo, int slot,
+                                                          std::vector<NewLeaf>& created) const {
+    const auto& tree = volume->grid().tree();
+    const openvdb::Coord o(lo.x() + (slot / 9 - 1) * kLeafDim, lo.y() + ((slot / 3) % 3 - 1) * kLeafDim,
+                           lo.z() + (slot % 3 - 1) * kLeafDim);
+    fusion_detail::LeafRefs refs;
+    NewLeaf fresh;
+    fresh.origin = o;
+    refs.leaf = const_cast<fusion_detail::PackedLeaf*>(tree.probeConstLeaf(o));
+    if (!refs.leaf) {
+      // An active tile (a loaded, pruned map) becomes a leaf holding its value.
+      const bool tile_on = tree.isValueOn(o);
+      refs.leaf = fresh.leaf = new fusion_detail::PackedLeaf(o, tile_on ? tree.getValue(o) : background, tile_on);
+    }
+    if (colors) {
+      // A new packed leaf always gets a new colour leaf (replacing any stray one when inserted).
+      if (!fresh.leaf) refs.color = const_cast<fusion_detail::ColorLeaf*>(volume->color()->tree().probeConstLeaf(o));
+      if (!refs.color) refs.color = fresh.color = new fusion_detail::ColorLeaf(o, openvdb::Vec3f(0.0f), false);
+    }
+    if (fresh.leaf || fresh.color) created.push_back(fresh);
+    return fusion_detail::MakeView(refs);
+  }
+
+  template <bool kColor, bool kCarve, bool kLinear>
+  size_t Apply(const openvdb::Coord& lo, const Segment* segs, size_t n, std::vector<NewLeaf>& created,
+               std::vector<openvdb::Coord>& touched) const {
+    Neighbourhood nb;
+    // Cells are addressed in the neighbourhood's frame, [0, 24)^3 with the leaf at `lo` in [8, 16)^3: the base
+    // (sensor voxel) relative cells of the DDA plus `shift`; (cell / 8) is the slot per axis.
+    const int shift[3] = {base.x() - lo.x() + kLeafDim, base.y() - lo.y() + kLeafDim, base.z() - lo.z() + kLeafDim};
     const VoxelCodec kcodec = codec;
     const float vs = voxel, tr = trunc, wmax = max_weight;
-    const bool carve = space_carving;
+    // The sensor in the neighbourhood's frame (exact: integer shifts of a small base-relative position).
+    const float ol[3] = {origin[0] + static_cast<float>(shift[0]), origin[1] + static_cast<float>(shift[1]),
+                         origin[2] + static_cast<float>(shift[2])};
     size_t updates = 0;
-    auto update = [&](const Ray& ray, int x, int y, int z) {
-      // Signed distance along the ray from the voxel centre's projection to the return.
-      const float along = (x - o[0]) * ray.dir[0] + (y - o[1]) * ray.dir[1] + (z - o[2]) * ray.dir[2];
-      float sdf = (ray.range - along) * vs;
+    // along = (voxel centre - sensor) . dir; sdf = range - along.
+    auto update = [&](const Segment& s, int x, int y, int z, float along) __attribute__((always_inline)) {
+      float sdf = (s.range - along) * vs;
       if (sdf < -tr) return;
       if (sdf > tr) {
-        if (!carve) return;  // beyond the band's front: only carving clears free space
+        if (!kCarve) return;  // beyond the band's front: only carving clears free space
         sdf = tr;
       }
-      const float w = fusion_detail::SampleWeight(weighting, sdf, tr);
-      if (w <= 0.0f) return;
+      const float w = kLinear ? fusion_detail::SampleWeight(Weighting::kLinearDropoff, sdf, tr) : 1.0f;
+      if (kLinear && w <= 0.0f) return;
+      const int slot = (x >> 3) * 9 + (y >> 3) * 3 + (z >> 3);
+      fusion_detail::LeafView& leaf = nb.view[static_cast<size_t>(slot)];
+      if (!leaf.value) leaf = Fetch(lo, slot, created);
       float rgb[3];
-      const float* rgb_ptr = nullptr;
-      if (colors) {
-        const Eigen::Vector3f& c = (*colors)[ray.point];
+      if (kColor) {
+        const Eigen::Vector3f& c = (*colors)[s.point];
         rgb[0] = c.x(), rgb[1] = c.y(), rgb[2] = c.z();
-        rgb_ptr = rgb;
       }
-      fusion_detail::UpdateVoxel(view, kcodec, static_cast<openvdb::Index>((x << 6) | (y << 3) | z), sdf, w, wmax,
-                                 rgb_ptr);
+      fusion_detail::UpdateVoxel(leaf, kcodec, static_cast<openvdb::Index>(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)),
+                                 sdf, w, wmax, kColor ? rgb : nullptr);
+      ++nb.count[static_cast<size_t>(slot)];
       ++updates;
     };
-    const std::uint32_t begin = (*leaf_start)[leaf], end = (*leaf_start)[leaf + 1];
-    for (std::uint32_t q = begin; q < end; ++q) {
-      const Ray& ray = (*rays)[(*ray_of)[q]];
-      // The band's voxels inside this leaf: DDA over cells shifted by half a voxel so cell == voxel.
-      const float e[3] = {o[0] + ray.range * ray.dir[0], o[1] + ray.range * ray.dir[1], o[2] + ray.range * ray.dir[2]};
-      float ta = ray.t0, tb = ray.t1;
-      std::array<openvdb::Index, 32> near_end;  // band voxels close to the return, to skip among the corners
-      int n_near = 0;
-      if (ClipToBox(o, ray.dir, ray.inv_dir, -0.5f, kLeafDim - 0.5f, ta, tb)) {
-        float a[3], b[3];
-        for (int k = 0; k < 3; ++k) {
-          a[k] = std::clamp(o[k] + ta * ray.dir[k] + 0.5f, 0.0f, kLeafDim - 1e-3f);
-          b[k] = std::clamp(o[k] + tb * ray.dir[k] + 0.5f, 0.0f, kLeafDim - 1e-3f);
+    for (size_t i = 0; i < n; ++i) {
+      const Segment& s = segs[i];
+      // DDA in base-relative coordinates (so consecutive pieces of a ray agree on their shared cell), cells
+      // shifted by half a voxel so that cell == voxel.
+      const float a[3] = {origin[0] + s.ta * s.dir[0] + 0.5f, origin[1] + s.ta * s.dir[1] + 0.5f,
+                          origin[2] + s.ta * s.dir[2] + 0.5f};
+      const float b[3] = {origin[0] + s.tb * s.dir[0] + 0.5f, origin[1] + s.tb * s.dir[1] + 0.5f,
+                          origin[2] + s.tb * s.dir[2] + 0.5f};
+      const float along0 = -(ol[0] * s.dir[0] + ol[1] * s.dir[1] + ol[2] * s.dir[2]);
+      const bool has_return = (s.flags & kHasReturn) != 0;
+      const int ex = FloorInt(ol[0] + s.range * s.dir[0]), ey = FloorInt(ol[1] + s.range * s.dir[1]),
+                ez = FloorInt(ol[2] + s.range * s.dir[2]);
+      unsigned corners_seen = 0;  // bit c: corner voxel c of the return was on the band
+      bool first = (s.flags & kSkipFirst) != 0;
+      ForEachCell(a, b, shift, s.dir, along0, [&](int x, int y, int z, float along) __attribute__((always_inline)) {
+        if (first) {
+          first = false;
+          return;
         }
-        ForEachCell(a, b, [&](int x, int y, int z) {
-          update(ray, x, y, z);
-          const float dx = x - e[0], dy = y - e[1], dz = z - e[2];
-          if (n_near < static_cast<int>(near_end.size()) && dx * dx + dy * dy + dz * dz <= 3.0f)
-            near_end[n_near++] = static_cast<openvdb::Index>((x << 6) | (y << 3) | z);
-          return true;
-        });
-      }
+        update(s, x, y, z, along);
+        const auto dx = static_cast<unsigned>(x - ex), dy = static_cast<unsigned>(y - ey),
+                   dz = static_cast<unsigned>(z - ez);
+        if ((dx | dy | dz) <= 1u) corners_seen |= 1u << (dx | (dy << 1) | (dz << 2));
+      });
       // The 8 voxels the SDF at the return is interpolated from, so every return is observed by its cell.
-      const int ex = FloorInt(e[0]), ey = FloorInt(e[1]), ez = FloorInt(e[2]);
-      for (int c = 0; c < 8; ++c) {
-        const int x = ex + (c & 1), y = ey + ((c >> 1) & 1), z = ez + ((c >> 2) & 1);
-        if (x < 0 || y < 0 || z < 0 || x >= kLeafDim || y >= kLeafDim || z >= kLeafDim) continue;
-        const auto off = static_cast<openvdb::Index>((x << 6) | (y << 3) | z);
-        bool seen = false;
-        for (int i = 0; i < n_near && !seen; ++i) seen = near_end[i] == off;
-        if (!seen) update(ray, x, y, z);
+      if (has_return) {
+        const float along_e = along0 + ex * s.dir[0] + ey * s.dir[1] + ez * s.dir[2];
+        for (int c = 0; c < 8; ++c) {
+          if (corners_seen & (1u << c)) continue;
+          const int cx = c & 1, cy = (c >> 1) & 1, cz = (c >> 2) & 1;
+          update(s, ex + cx, ey + cy, ez + cz, along_e + cx * s.dir[0] + cy * s.dir[1] + cz * s.dir[2]);
+        }
       }
     }
-    fusion_detail::SyncMasks(view);
+    for (size_t slot = 0; slot < 27; ++slot) {
+      if (!nb.view[slot].value) continue;
+      fusion_detail::SyncMasks(nb.view[slot]);
+      if (nb.count[slot] > 0)
+        touched.emplace_back(lo.x() + (static_cast<int>(slot) / 9 - 1) * kLeafDim,
+                             lo.y() + ((static_cast<int>(slot) / 3) % 3 - 1) * kLeafDim,
+                             lo.z() + (static_cast<int>(slot) % 3 - 1) * kLeafDim);
+    }
     return updates;
   }
 };
+
+/// Inserts the leaves created by one colour that received an active voxel; frees the rest. Serial.
+void CommitLeaves(Volume& volume, std::vector<NewLeaf>& created) {
+  auto& tree = volume.grid().tree();
+  for (NewLeaf& f : created) {
+    const bool keep = f.leaf ? !f.leaf->getValueMask().isOff() : true;
+    if (f.leaf) {
+      if (keep) tree.addLeaf(f.leaf);
+      else delete f.leaf;
+    }
+    if (f.color) {
+      if (keep) volume.color()->tree().addLeaf(f.color);
+      else delete f.color;
+    }
+  }
+  created.clear();
+}
 
 void Validate(const std::string& fn, const Volume& volume, const PointCloud& points, const Pose& T_world_sensor,
               const ScanIntegrationConfig& config) {
@@ -187,14 +291,15 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const openvdb::Coord base(FloorInt(o_idx.x()), FloorInt(o_idx.y()), FloorInt(o_idx.z()));
   const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(base.x(), base.y(), base.z());
   const Eigen::Matrix3d R = T_world_sensor.linear();
-  const double t_start_carve = config.min_range_m * inv_vs;
+  const float t_start_carve = static_cast<float>(config.min_range_m * inv_vs);
+  const float o_f[3] = {static_cast<float>(o_rel.x()), static_cast<float>(o_rel.y()), static_cast<float>(o_rel.z())};
 
   // Everything a ray may touch (band, corners, leaf rounding) must stay inside the index range: checked before
   // any leaf coordinate is computed.
-  const long long n_points = static_cast<long long>(points_sensor.size());
+  const long long n = static_cast<long long>(points_sensor.size());
   double far = 0.0;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : far)
-  for (long long i = 0; i < n_points; ++i) {
+  for (long long i = 0; i < n; ++i) {
     const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
     if (!p.allFinite()) continue;
     const double r = p.norm();
@@ -209,23 +314,15 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
                 " m from the sensor) reaches beyond the volume's index range");
   }
 
-  // Pass 1 (parallel, contiguous blocks in point order): rays, and (leaf, ray) pairs for every leaf a ray's
-  // band or the 8 corner voxels of its return reach.
-  struct Pair {
-    openvdb::Coord leaf;
-    std::uint32_t ray;  // index into the thread's rays
-  };
-  const long long n = static_cast<long long>(points_sensor.size());
-  std::vector<std::vector<Ray>> rays_of(static_cast<size_t>(threads));
-  std::vector<std::vector<Pair>> pairs_of(static_cast<size_t>(threads));
-  // Leaf coordinates relative to the sensor's leaf keep the floats small.
-  const int bl[3] = {fusion_detail::FloorDiv8(base.x()) * kLeafDim, fusion_detail::FloorDiv8(base.y()) * kLeafDim,
-                     fusion_detail::FloorDiv8(base.z()) * kLeafDim};
+  // Pass 1 (parallel, contiguous blocks in point order): each ray's pieces, keyed by the leaf of their midpoint.
+  std::vector<std::vector<Segment>> segs_of(static_cast<size_t>(threads));
+  std::vector<std::vector<openvdb::Coord>> keys_of(static_cast<size_t>(threads));
+  std::vector<size_t> rays_of(static_cast<size_t>(threads), 0);
 #pragma omp parallel num_threads(threads)
   {
     const auto me = static_cast<size_t>(omp_get_thread_num());
-    auto& rays = rays_of[me];
-    auto& pairs = pairs_of[me];
+    auto& segs = segs_of[me];
+    auto& keys = keys_of[me];
 #pragma omp for schedule(static)
     for (long long i = 0; i < n; ++i) {
       const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
@@ -233,97 +330,101 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       const double r = p.norm();
       if (!(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;  // r = 0: no direction
       const Eigen::Vector3d dir = R * (p / r);
-      Ray ray;
-      for (int k = 0; k < 3; ++k) {
-        ray.dir[k] = static_cast<float>(dir[k]);
-        ray.inv_dir[k] = 1.0f / ray.dir[k];
-      }
-      ray.range = static_cast<float>(r * inv_vs);
-      ray.t0 = static_cast<float>(config.space_carving ? t_start_carve : std::max(0.0, r * inv_vs - trunc_vox));
-      ray.t1 = static_cast<float>(r * inv_vs + trunc_vox);
-      ray.point = static_cast<std::uint32_t>(i);
-      const auto id = static_cast<std::uint32_t>(rays.size());
-      rays.push_back(ray);
-
-      float a[3], b[3];
-      int corner[3];
-      for (int k = 0; k < 3; ++k) {
-        const double o_k = o_rel[k] + (base[k] - bl[k]);  // sensor relative to bl [voxels]
-        a[k] = static_cast<float>((o_k + ray.t0 * dir[k] + 0.5) / kLeafDim);
-        b[k] = static_cast<float>((o_k + ray.t1 * dir[k] + 0.5) / kLeafDim);
-        corner[k] = FloorInt(o_k + r * inv_vs * dir[k]);
-      }
-      const size_t first = pairs.size();
-      // A straight segment never revisits a cell: the band's leaves are unique.
-      ForEachCell(a, b, [&](int x, int y, int z) {
-        pairs.push_back({openvdb::Coord(bl[0] + x * kLeafDim, bl[1] + y * kLeafDim, bl[2] + z * kLeafDim), id});
-        return true;
+      Segment s;
+      for (int k = 0; k < 3; ++k) s.dir[k] = static_cast<float>(dir[k]);
+      s.range = static_cast<float>(r * inv_vs);
+      s.point = static_cast<std::uint32_t>(i);
+      ++rays_of[me];
+      const float t0 = config.space_carving ? t_start_carve : std::max(0.0f, static_cast<float>(r * inv_vs - trunc_vox));
+      const float t1 = static_cast<float>(r * inv_vs + trunc_vox);
+      SplitRay(t0, t1, s.range, [&](float ta, float tb, std::uint32_t flags) {
+        s.ta = ta, s.tb = tb, s.flags = flags;
+        const float tm = 0.5f * (ta + tb);
+        const int cx = base.x() + FloorInt(o_f[0] + tm * s.dir[0] + 0.5f);
+        const int cy = base.y() + FloorInt(o_f[1] + tm * s.dir[1] + 0.5f);
+        const int cz = base.z() + FloorInt(o_f[2] + tm * s.dir[2] + 0.5f);
+        segs.push_back(s);
+        keys.emplace_back(cx & ~(kLeafDim - 1), cy & ~(kLeafDim - 1), cz & ~(kLeafDim - 1));
       });
-      for (int c = 0; c < 8; ++c) {
-        const openvdb::Coord leaf(bl[0] + fusion_detail::FloorDiv8(corner[0] + (c & 1)) * kLeafDim,
-                                  bl[1] + fusion_detail::FloorDiv8(corner[1] + ((c >> 1) & 1)) * kLeafDim,
-                                  bl[2] + fusion_detail::FloorDiv8(corner[2] + ((c >> 2) & 1)) * kLeafDim);
-        bool known = false;
-        for (size_t j = pairs.size(); j-- > first && !known;) known = pairs[j].leaf == leaf;
-        if (!known) pairs.push_back({leaf, id});
-      }
     }
   }
 
   IntegrationStats stats;
-  std::vector<Ray> rays;
-  for (const auto& r : rays_of) rays.insert(rays.end(), r.begin(), r.end());
-  stats.points = rays.size();
-  if (rays.empty()) return stats;
+  for (size_t r : rays_of) stats.points += r;
+  if (stats.points == 0) return stats;
 
-  // Pass 2 (serial): dense leaf ids in first-touch order, then each leaf's rays in ray order (counting sort),
-  // so the result does not depend on the thread count.
-  fusion_detail::LeafIndex index(rays.size() / 4 + 64);
-  size_t total_pairs = 0;
-  for (const auto& p : pairs_of) total_pairs += p.size();
-  std::vector<std::uint32_t> leaf_id(total_pairs), ray_global(total_pairs);
+  // Pass 2 (serial): dense leaf ids in first-touch order, each leaf's pieces in ray order (counting sort), and
+  // the leaves grouped by colour, so the result does not depend on the thread count.
+  size_t total = 0;
+  for (const auto& s : segs_of) total += s.size();
+  fusion_detail::LeafIndex index(total / 8 + 64);
+  std::vector<std::uint32_t> leaf_of(total);
   {
     size_t q = 0;
-    std::uint32_t ray_offset = 0;
     openvdb::Coord last = openvdb::Coord::max();
     std::uint32_t last_id = 0;
-    for (size_t t = 0; t < pairs_of.size(); ++t) {
-      for (const Pair& pair : pairs_of[t]) {
-        if (pair.leaf != last) last = pair.leaf, last_id = index.Insert(pair.leaf);
-        leaf_id[q] = last_id;
-        ray_global[q++] = ray_offset + pair.ray;
+    for (const auto& keys : keys_of)
+      for (const openvdb::Coord& key : keys) {
+        if (key != last) last = key, last_id = index.Insert(key);
+        leaf_of[q++] = last_id;
       }
-      ray_offset += static_cast<std::uint32_t>(rays_of[t].size());
-      std::vector<Pair>().swap(pairs_of[t]);
+    std::vector<std::vector<openvdb::Coord>>().swap(keys_of);
+  }
+  const std::vector<openvdb::Coord>& origins = index.origins();
+  const size_t n_leaves = origins.size();
+  std::vector<std::uint32_t> start(n_leaves + 1, 0);
+  for (std::uint32_t id : leaf_of) ++start[id + 1];
+  for (size_t l = 0; l < n_leaves; ++l) start[l + 1] += start[l];
+  std::vector<Segment> ordered(total);
+  {
+    std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+    size_t q = 0;
+    for (auto& segs : segs_of) {
+      for (const Segment& s : segs) ordered[next[leaf_of[q++]]++] = s;
+      std::vector<Segment>().swap(segs);
     }
   }
-  const size_t n_leaves = index.origins().size();
-  std::vector<std::uint32_t> leaf_start(n_leaves + 1, 0), ray_of(total_pairs);
-  for (std::uint32_t id : leaf_id) ++leaf_start[id + 1];
-  for (size_t l = 0; l < n_leaves; ++l) leaf_start[l + 1] += leaf_start[l];
-  {
-    std::vector<std::uint32_t> next(leaf_start.begin(), leaf_start.end() - 1);
-    for (size_t q = 0; q < total_pairs; ++q) ray_of[next[leaf_id[q]]++] = ray_global[q];
-  }
+  std::array<std::vector<std::uint32_t>, 27> by_color;
+  for (std::uint32_t l = 0; l < n_leaves; ++l) by_color[static_cast<size_t>(LeafColor(origins[l]))].push_back(l);
 
-  // Pass 3 (parallel over leaves): each leaf applies its rays' updates in ray order.
+  // Pass 3 (parallel within a colour): each leaf applies its pieces to its 3^3 neighbourhood; new leaves are
+  // inserted between colours.
   const bool color = config.integrate_color;
   if (color) volume.EnableColor();
-  fusion_detail::LeafBatch batch(volume, index.TakeOrigins(), color);
   ScanKernel k;
-  k.rays = &rays;
-  k.leaf_start = &leaf_start;
-  k.ray_of = &ray_of;
+  k.volume = &volume;
   k.colors = color ? &points_sensor.colors : nullptr;
   k.base = base;
-  for (int i = 0; i < 3; ++i) k.origin[i] = static_cast<float>(o_rel[i]);
+  for (int i = 0; i < 3; ++i) k.origin[i] = o_f[i];
   k.voxel = static_cast<float>(vs);
   k.trunc = static_cast<float>(volume.truncation_m());
   k.max_weight = config.max_weight;
   k.weighting = config.weighting;
   k.space_carving = config.space_carving;
   k.codec = volume.codec();
-  fusion_detail::UpdateLeaves(batch, k, threads, stats);
+  k.background = volume.grid().background();
+  std::vector<std::vector<NewLeaf>> created(static_cast<size_t>(threads));
+  std::vector<std::vector<openvdb::Coord>> touched(static_cast<size_t>(threads));
+  size_t updates = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : updates)
+  {
+    const auto me = static_cast<size_t>(omp_get_thread_num());
+    for (const auto& leaves : by_color) {
+      const long long m = static_cast<long long>(leaves.size());
+#pragma omp for schedule(dynamic, 4)
+      for (long long j = 0; j < m; ++j) {
+        const std::uint32_t l = leaves[static_cast<size_t>(j)];
+        updates += k.Run(origins[l], ordered.data() + start[l], start[l + 1] - start[l], created[me], touched[me]);
+      }
+#pragma omp single
+      for (auto& c : created) CommitLeaves(volume, c);
+    }
+  }
+  std::vector<openvdb::Coord> all;
+  for (auto& t : touched) all.insert(all.end(), t.begin(), t.end());
+  std::sort(all.begin(), all.end());
+  stats.voxel_updates = updates;
+  stats.leaves_touched = static_cast<size_t>(std::unique(all.begin(), all.end()) - all.begin());
   return stats;
 }
 

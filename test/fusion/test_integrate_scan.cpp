@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -153,6 +154,107 @@ TEST(IntegrateScan, ExactValuesAlongOneRay) {
   EXPECT_NEAR(carved.GetVoxel(openvdb::Coord(20, 0, 0))->sdf_m, 0.15, 1e-6);
   EXPECT_TRUE(carved.GetVoxel(openvdb::Coord(10, 0, 0)));  // the cell of min_range (0.5 m)
   EXPECT_FALSE(carved.GetVoxel(openvdb::Coord(5, 0, 0)));  // 0.25 m < 0.5 m
+}
+
+/// Serial reference: rays in scan order, each voxel whose cell (the unit cube around its centre) the updated
+/// interval passes, found by sampling the interval every 1/1024 voxel, plus the 8 voxels around the return, each
+/// updated once per ray through Volume::SetVoxel. Independent of the integrator's stepping and bucketing.
+void ReferenceIntegrate(Volume& volume, const PointCloud& scan, const Pose& T, const ScanIntegrationConfig& config) {
+  const double vs = volume.voxel_size_m(), tr = volume.truncation_m();
+  const Eigen::Vector3d o = T.translation() / vs;
+  for (const Eigen::Vector3d& p : scan.points) {
+    const double r = p.norm();
+    if (!p.allFinite() || !(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;
+    const Eigen::Vector3d dir = T.linear() * p / r;
+    const double range = r / vs, trunc = tr / vs;
+    const double t0 = config.space_carving ? config.min_range_m / vs : std::max(0.0, range - trunc);
+    std::vector<openvdb::Coord> cells;
+    for (double t = t0;; t = std::min(t + 1.0 / 1024, range + trunc)) {
+      const Eigen::Vector3d q = o + t * dir;
+      const openvdb::Coord c(static_cast<int>(std::floor(q.x() + 0.5)), static_cast<int>(std::floor(q.y() + 0.5)),
+                             static_cast<int>(std::floor(q.z() + 0.5)));
+      if (cells.empty() || cells.back() != c) cells.push_back(c);
+      if (t >= range + trunc) break;
+    }
+    const Eigen::Vector3d e = o + range * dir;
+    for (int c = 0; c < 8; ++c) {
+      const openvdb::Coord v(static_cast<int>(std::floor(e.x())) + (c & 1),
+                             static_cast<int>(std::floor(e.y())) + ((c >> 1) & 1),
+                             static_cast<int>(std::floor(e.z())) + ((c >> 2) & 1));
+      if (std::find(cells.begin(), cells.end(), v) == cells.end()) cells.push_back(v);
+    }
+    for (const openvdb::Coord& v : cells) {
+      double sdf = (range - (Eigen::Vector3d(v.x(), v.y(), v.z()) - o).dot(dir)) * vs;
+      if (sdf < -tr) continue;
+      if (sdf > tr) {
+        if (!config.space_carving) continue;
+        sdf = tr;
+      }
+      const auto old = volume.GetVoxel(v);
+      const float w0 = old ? old->weight : 0.0f, d0 = old ? old->sdf_m : 0.0f;
+      volume.SetVoxel(v, (d0 * w0 + static_cast<float>(sdf)) / (w0 + 1.0f), std::min(w0 + 1.0f, config.max_weight));
+    }
+  }
+}
+
+/// Compares a fused volume with the reference: the same voxels (up to the reference's sampling, which can miss a
+/// cell the interval only grazes), equal weights, distances within the rounding of one stored step per update
+/// (each implementation rounds after every update, in its own order). Saturated voxels (weight at max_weight)
+/// are skipped in the distance check: a capped average depends on the order of its updates.
+void ExpectMatchesReference(const Volume& fused, const Volume& ref, float max_weight) {
+  size_t both = 0, same_weight = 0, only_fused = 0, only_ref = 0;
+  double worst = 0.0;
+  for (auto it = fused.grid().cbeginValueOn(); it; ++it) {
+    const auto a = fused.GetVoxel(it.getCoord());
+    const auto b = ref.GetVoxel(it.getCoord());
+    if (!b) {
+      ++only_fused;
+      continue;
+    }
+    ++both;
+    if (a->weight != b->weight) continue;
+    ++same_weight;
+    if (a->weight >= max_weight) continue;
+    // Plus 1e-6 m: the float projection at ranges up to 10 m (the reference computes in double).
+    worst = std::max(worst, std::abs(a->sdf_m - b->sdf_m) / (a->weight * fused.codec().sdf_step_m() + 1e-6));
+  }
+  for (auto it = ref.grid().cbeginValueOn(); it; ++it) only_ref += fused.GetVoxel(it.getCoord()) ? 0 : 1;
+  ASSERT_GT(both, 1000u);
+  EXPECT_EQ(only_ref, 0u);                           // every voxel the reference updates is updated
+  EXPECT_LE(only_fused, both / 1000);                // grazed cells the 1/1024 sampling missed: under 0.1 %
+  // A missed graze changes one weight by 1: measured 0.03 % of voxels (band), 0.23 % (carving, longer rays).
+  EXPECT_GE(same_weight, both - both / 200);
+  EXPECT_LE(worst, 1.0);                             // |difference| <= weight x one distance step (+ float)
+  ::testing::Test::RecordProperty("worst_sdf_difference_in_steps_per_update", std::to_string(worst));
+}
+
+TEST(IntegrateScan, MatchesSerialReference) {
+  const sim::Scene scene = sim::MakeRoomScene(5);
+  sim::LidarConfig lidar;
+  lidar.beams = 16;
+  lidar.azimuth_steps = 512;
+  // Poses moved off the voxel grid and turned off the axes: from a voxel centre, a 45-degree ray passes exactly
+  // through cell corners, where the reference's sampling and the DDA legitimately disagree on the tie.
+  std::vector<Pose> poses = LidarPoses(false);
+  for (Pose& T : poses) {
+    T.translation() += Eigen::Vector3d(0.0123, -0.0071, 0.0043);
+    T.linear() = T.linear() * Eigen::AngleAxisd(0.005, Eigen::Vector3d(0.3, 0.5, 0.8).normalized()).toRotationMatrix();
+  }
+  // Band only (one piece per ray), then space carving with a 10-voxel truncation (many pieces per ray).
+  for (const bool carve : {false, true}) {
+    const double voxel = 0.05, trunc = carve ? 0.5 : 0.15;
+    Volume fused({voxel, trunc}), ref({voxel, trunc});
+    ScanIntegrationConfig config;
+    config.space_carving = carve;
+    config.num_threads = 2;
+    for (size_t s = 0; s < 2; ++s) {
+      const PointCloud scan = sim::ScanLidar(scene, lidar, poses[s], static_cast<std::uint32_t>(s));
+      IntegrateScan(fused, scan, poses[s], config);
+      ReferenceIntegrate(ref, scan, poses[s], config);
+    }
+    SCOPED_TRACE(carve ? "carving" : "band");
+    ExpectMatchesReference(fused, ref, config.max_weight);
+  }
 }
 
 TEST(IntegrateScan, ReturnsAtTheSensorAreSkippedEvenWithoutAMinimumRange) {

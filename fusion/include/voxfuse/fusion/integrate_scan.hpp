@@ -22,8 +22,10 @@ struct ScanIntegrationConfig {
 /// (with space_carving: [min_range_m, range + truncation]), and the 8 voxels around the return that its SDF is
 /// interpolated from, get sdf = range - (distance of the voxel centre's projection along the ray), clamped to
 /// +truncation and skipped below -truncation; weighted running average, weight capped at max_weight (and
-/// colour when asked). The rays are bucketed by the 8^3 leaf they reach and each leaf applies its rays in
-/// scan order, so leaves are updated in parallel and the result does not depend on num_threads.
+/// colour when asked). Each ray's interval is cut into pieces of at most 8 voxels keyed by the 8^3 leaf of
+/// their midpoint; a leaf applies its pieces (in scan order) to the 3^3 leaves around it, and leaves whose
+/// indices agree modulo 3 run in parallel (their neighbourhoods are disjoint), so no locks are taken and the
+/// result does not depend on num_threads.
 /// @throw voxfuse::Error (before anything is written) on invalid parameters or pose, or when a point or the
 /// sensor lies beyond the volume's index range.
 IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, const Pose& T_world_sensor,
