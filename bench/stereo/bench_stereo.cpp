@@ -58,7 +58,34 @@ void Run(benchmark::State& state, DisparityMethod method, bool reuse = false) {
   state.counters["density"] = EvaluateDisparity(result.disparity, pair.gt, 2.0).Density();
 }
 
+// KITTI frames (1241x376 / 1226x370 grey, frame 0 of each clip), the size the stereo pipelines run on, with the
+// workspace reused across frames as a pipeline holds it. Counter: matched (share of pixels matched).
+const char* kKittiClips[] = {"stereo_vo_kitti01", "stereo_vo_kitti06"};
+
+void RunKitti(benchmark::State& state, DisparityMethod method) {
+  const int clip = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  const std::string dir = std::string(kKittiClips[clip]);
+  if (!bench::HaveData(dir)) return state.SkipWithError("dataset missing");
+  const GreyImage left = ReadGrey(bench::DataPath(dir + "/left/000000.png"));
+  const GreyImage right = ReadGrey(bench::DataPath(dir + "/right/000000.png"));
+  DisparityConfig config;
+  config.method = method;
+  config.num_threads = threads;
+  config.num_disparities = static_cast<int>(state.range(2));
+  DisparityWorkspace workspace;
+  DisparityResult result;
+  for (auto _ : state) {
+    result = ComputeDisparity(left, right, config, workspace);
+    benchmark::DoNotOptimize(result.disparity.data.data());
+  }
+  state.SetLabel(kKittiClips[clip]);
+  state.counters["frames/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["matched"] = result.MatchedFraction();
+}
+
 void BM_Voxfuse_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kVoxfuse); }
+void BM_OpenCvSgbm_Kitti(benchmark::State& state) { RunKitti(state, DisparityMethod::kOpenCvSgbm); }
+void BM_Voxfuse_Kitti(benchmark::State& state) { RunKitti(state, DisparityMethod::kVoxfuse); }
 void BM_OpenCvSgbm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvSgbm); }
 void BM_OpenCvBm_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kOpenCvBm); }
 void BM_VoxfuseReused_Disparity(benchmark::State& state) { Run(state, DisparityMethod::kVoxfuse, true); }
@@ -73,5 +100,10 @@ VOXFUSE_STEREO_BENCH(BM_OpenCvSgbm_Disparity);
 VOXFUSE_STEREO_BENCH(BM_OpenCvBm_Disparity);
 VOXFUSE_STEREO_BENCH(BM_Voxfuse_Disparity);
 VOXFUSE_STEREO_BENCH(BM_VoxfuseReused_Disparity);
+#define VOXFUSE_KITTI_BENCH(fn)                                                                            \
+  BENCHMARK(fn)->ArgNames({"clip", "threads", "disparities"})->ArgsProduct({{0, 1}, {1, 2}, {128}})          \
+      ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0)
+VOXFUSE_KITTI_BENCH(BM_OpenCvSgbm_Kitti);
+VOXFUSE_KITTI_BENCH(BM_Voxfuse_Kitti);
 
 BENCHMARK_MAIN();

@@ -88,6 +88,21 @@ inline __m128i Hamming2(__m128i a, __m128i b) {
   return _mm_sad_epu8(v, _mm_setzero_si128());
 }
 
+// One pixel's costs with the POPCNT instruction (every x86-64 CPU since 2008; checked at run time, the build's
+// baseline is SSE2): one instruction per disparity against 7 for the SSE2 byte-wise count, same integers.
+__attribute__((target("popcnt"))) void PixelCostsPopcnt(std::uint64_t l, const std::uint64_t* r, int x, int n,
+                                                        std::uint8_t* out) {
+  int d = 0;
+  for (const int last = x < n - 1 ? x : n - 1; d <= last; ++d)
+    out[d] = static_cast<std::uint8_t>(__builtin_popcountll(l ^ r[x - d]));
+  for (; d < n; ++d) out[d] = static_cast<std::uint8_t>(__builtin_popcountll(l ^ r[0]));
+}
+
+bool HavePopcnt() {
+  static const bool have = __builtin_cpu_supports("popcnt");
+  return have;
+}
+
 }  // namespace
 
 std::size_t CostCells(int width, int height, int num_disparities) {
@@ -105,6 +120,7 @@ CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int n
   const int w = volume.width, h = volume.height, stride = volume.stride, n = num_disparities;
   volume.cost = storage;
   const std::vector<std::uint64_t> cl = CensusTransform(left, threads), cr = CensusTransform(right, threads);
+  const bool popcnt = HavePopcnt();
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (int y = 0; y < h; ++y) {
     const std::uint64_t* l = &cl[static_cast<size_t>(y) * w];
@@ -112,7 +128,9 @@ CostVolume CensusCostVolume(const GreyImage& left, const GreyImage& right, int n
     for (int x = 0; x < w; ++x) {
       std::uint8_t* out = volume.cost + (static_cast<size_t>(y) * w + x) * stride;
       int d = 0;
-      if (x >= stride) {
+      if (popcnt) {
+        PixelCostsPopcnt(l[x], r, x, n, out);
+      } else if (x >= stride) {
         // 16 disparities per step: right signatures x-d-1, x-d are loaded as one pair (lane 0 = disparity d+1).
         const __m128i a = _mm_set1_epi64x(static_cast<long long>(l[x]));
         for (; d < stride; d += 16) {

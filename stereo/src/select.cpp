@@ -58,8 +58,10 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
 
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<std::int16_t> summed(static_cast<size_t>(w) * stride);
+    // One pixel's summed costs at a time (at most 2 KB: stays in L1, where a row would not).
+    std::vector<std::int16_t> summed(static_cast<size_t>(stride));
     std::vector<int> best_of(static_cast<size_t>(w)), right_best(static_cast<size_t>(w));
+    std::vector<std::uint8_t> pointed(static_cast<size_t>(w));
     // The right image's running winners, at index xr + stride (so x - d never goes below 0).
     std::vector<std::int16_t> right_cost(static_cast<size_t>(w + stride)), right_disp(right_cost.size());
     const int groups = stride / 8;
@@ -68,16 +70,21 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
     for (int y = 0; y < h; ++y) {
       const size_t base = static_cast<size_t>(y) * w * stride;
       const std::int16_t* forward = sums.forward + base;
-      if (split) {
-        const std::int16_t* other = sums.backward + base;
-        for (size_t i = 0; i < summed.size(); ++i) summed[i] = static_cast<std::int16_t>(forward[i] + other[i]);
-      } else {
-        std::copy(forward, forward + summed.size(), summed.begin());
-      }
+      const std::int16_t* other = split ? sums.backward + base : nullptr;
       std::fill(right_cost.begin(), right_cost.end(), kNoCost);
       std::fill(right_disp.begin(), right_disp.end(), std::int16_t{-1});
       for (int x = 0; x < w; ++x) {
-        std::int16_t* s = &summed[static_cast<size_t>(x) * stride];
+        std::int16_t* s = summed.data();
+        const auto* f = reinterpret_cast<const __m128i*>(forward + static_cast<size_t>(x) * stride);
+        if (split) {
+          const auto* o = reinterpret_cast<const __m128i*>(other + static_cast<size_t>(x) * stride);
+          for (int g = 0; g < groups; ++g)
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(s + 8 * g),
+                             _mm_add_epi16(_mm_loadu_si128(f + g), _mm_loadu_si128(o + g)));
+        } else {
+          for (int g = 0; g < groups; ++g)
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(s + 8 * g), _mm_loadu_si128(f + g));
+        }
         // Right image's winner at xr = x - d from the same costs: lanes reversed so that xr ascends; strict <
         // keeps the smallest disparity on ties (candidates of one xr arrive in ascending d).
         for (int g = 0; g < groups; ++g) {
@@ -117,7 +124,13 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
             has_second && second > 0 ? static_cast<float>(second - best_cost) / static_cast<float>(second) : 1.f;
         out.state(x, y) = kStateMatched;
       }
-      for (int xr = 0; xr < w; ++xr) right_best[static_cast<size_t>(xr)] = right_disp[static_cast<size_t>(xr + stride)];
+      // pointed[x]: some right pixel's winner points back at left pixel x (xr + d = x).
+      std::fill(pointed.begin(), pointed.end(), std::uint8_t{0});
+      for (int xr = 0; xr < w; ++xr) {
+        const int d = right_disp[static_cast<size_t>(xr + stride)];
+        right_best[static_cast<size_t>(xr)] = d;
+        if (d >= 0 && xr + d < w) pointed[static_cast<size_t>(xr + d)] = 1;
+      }
       for (int x = 0; x < w; ++x) {
         const int best = best_of[static_cast<size_t>(x)];
         if (best < 0) continue;
@@ -130,10 +143,7 @@ Selection SelectDisparities(const AggregatedCosts& sums, const CostVolume& volum
         out.disparity(x, y) = 0.f;
         out.confidence(x, y) = 0.f;
         // Occluded when no right pixel's winner points back at x (Hirschmueller 2008, section 3.4).
-        bool seen = false;
-        for (int d = 0, last = std::min(n - 1, x); d <= last && !seen; ++d)
-          seen = right_best[static_cast<size_t>(x - d)] == d;
-        out.state(x, y) = seen ? kStateNone : kStateOccluded;
+        out.state(x, y) = pointed[static_cast<size_t>(x)] ? kStateNone : kStateOccluded;
       }
     }
   }

@@ -29,47 +29,55 @@ inline __m128i Costs8(const std::uint8_t* cost) {
   return _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(cost)), _mm_setzero_si128());
 }
 
-// First pixel of a path: L = C.
-inline int StartPath(const std::uint8_t* cost, std::int16_t* out, int groups, __m128i* acc) {
-  __m128i vmin = _mm_set1_epi16(kGuard);
-  for (int g = 0; g < groups; ++g) {
-    const __m128i l = Costs8(cost + 8 * g);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 8 * g), l);
-    vmin = _mm_min_epi16(vmin, l);
-    acc[g] = _mm_add_epi16(acc[g], l);
-  }
-  return HorizontalMin(vmin);
-}
-
-// L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min_k L(q, k) + P2) - min_k L(q, k), q the previous pixel.
-inline int PathStep(const std::int16_t* prev, int prev_min, const std::uint8_t* cost, std::int16_t* out, int groups,
-                    __m128i p1, int p2, __m128i* acc) {
-  const __m128i pm = _mm_set1_epi16(static_cast<std::int16_t>(prev_min));
-  const __m128i pm2 = _mm_set1_epi16(static_cast<std::int16_t>(prev_min + p2));
-  __m128i vmin = _mm_set1_epi16(kGuard);
-  for (int g = 0; g < groups; ++g) {
-    const __m128i same = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + 8 * g));
-    const __m128i below = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + 8 * g - 1));
-    const __m128i above = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + 8 * g + 1));
-    __m128i t = _mm_min_epi16(_mm_add_epi16(below, p1), _mm_add_epi16(above, p1));
-    t = _mm_min_epi16(_mm_min_epi16(same, t), pm2);
-    const __m128i l = _mm_add_epi16(Costs8(cost + 8 * g), _mm_sub_epi16(t, pm));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 8 * g), l);
-    vmin = _mm_min_epi16(vmin, l);
-    acc[g] = _mm_add_epi16(acc[g], l);
-  }
-  return HorizontalMin(vmin);
-}
-
 // Path costs of one row of pixels for one direction: slot per pixel = guard + stride lanes + guard.
 struct PathRow {
   std::vector<std::int16_t> lanes;
   std::vector<int> minimum;
   int slot = 0;
-  PathRow(int width, int stride) : lanes(static_cast<size_t>(width) * (stride + 2 * kGuardLanes), kGuard),
-                                   minimum(static_cast<size_t>(width)), slot(stride + 2 * kGuardLanes) {}
+  PathRow(int width, int stride, std::int16_t fill = kGuard)
+      : lanes(static_cast<size_t>(width) * (stride + 2 * kGuardLanes), fill), minimum(static_cast<size_t>(width)),
+        slot(stride + 2 * kGuardLanes) {}
   std::int16_t* At(int x) { return lanes.data() + static_cast<size_t>(x) * slot + kGuardLanes; }
 };
+
+// One step of the 4 paths of a pass at one pixel, group by group so that the cost load and the path sum stay in
+// registers: L_k(p, d) = C(p, d) + min(L_k(q, d), L_k(q, d +- 1) + P1, m_k + P2_k) - m_k, q the previous pixel
+// of path k and m_k = min_d L_k(q, d). A path's first pixel reads a zero row (m = 0), which gives L = C.
+struct PathStep4 {
+  const std::int16_t* prev[4];
+  int prev_min[4];
+  int p2[4];
+  std::int16_t* out[4];
+};
+
+inline void Step4(const PathStep4& s, const std::uint8_t* cost, int groups, __m128i p1, std::int16_t* sums,
+                  bool accumulate, int* new_min) {
+  __m128i pm[4], pm2[4], vmin[4];
+  for (int k = 0; k < 4; ++k) {
+    pm[k] = _mm_set1_epi16(static_cast<std::int16_t>(s.prev_min[k]));
+    pm2[k] = _mm_set1_epi16(static_cast<std::int16_t>(s.prev_min[k] + s.p2[k]));
+    vmin[k] = _mm_set1_epi16(kGuard);
+  }
+  auto* sum = reinterpret_cast<__m128i*>(sums);
+  for (int g = 0; g < groups; ++g) {
+    const __m128i c = Costs8(cost + 8 * g);
+    __m128i acc = accumulate ? _mm_loadu_si128(sum + g) : _mm_setzero_si128();
+    for (int k = 0; k < 4; ++k) {
+      const std::int16_t* prev = s.prev[k] + 8 * g;
+      const __m128i same = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev));
+      const __m128i below = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev - 1));
+      const __m128i above = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + 1));
+      __m128i t = _mm_add_epi16(_mm_min_epi16(below, above), p1);
+      t = _mm_min_epi16(_mm_min_epi16(same, t), pm2[k]);
+      const __m128i l = _mm_add_epi16(c, _mm_sub_epi16(t, pm[k]));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(s.out[k] + 8 * g), l);
+      vmin[k] = _mm_min_epi16(vmin[k], l);
+      acc = _mm_add_epi16(acc, l);
+    }
+    _mm_storeu_si128(sum + g, acc);
+  }
+  for (int k = 0; k < 4; ++k) new_min[k] = HorizontalMin(vmin[k]);
+}
 
 // One raster pass: forward = rows top to bottom, pixels left to right, paths from the left, upper-left, above and
 // upper-right; backward = the mirror image. Writes (accumulate = false) or adds to `sums`.
@@ -87,13 +95,18 @@ void Pass(const CostVolume& costs, const GreyImage& image, const SgmPenalties& p
     return p2_of_step[static_cast<size_t>(std::abs(image(x0, y0) - image(x1, y1)))];
   };
   const __m128i p1 = _mm_set1_epi16(static_cast<std::int16_t>(penalties.p1));
-  // Row paths (index 0: vertical, 1: diagonal from behind, 2: diagonal from ahead), current and previous row.
+  // Row paths (index 0: vertical, 1: diagonal from behind, 2: diagonal from ahead), current and previous row;
+  // slot 3 of a row holds the horizontal path (two pixels, alternating).
   std::vector<PathRow> rows[2];
   for (auto& r : rows)
     for (int k = 0; k < 3; ++k) r.emplace_back(w, stride);
   PathRow horizontal(2, stride);
-  __m128i acc[kMaxGroups];
+  PathRow zero(1, stride, 0);  // the "previous pixel" of a path's first pixel
+  std::fill(zero.At(0) - kGuardLanes, zero.At(0), kGuard);
+  std::fill(zero.At(0) + stride, zero.At(0) + stride + kGuardLanes, kGuard);
   const int dx[3] = {0, -step, step};
+  PathStep4 s{};
+  int new_min[4];
 
   for (int iy = 0; iy < h; ++iy) {
     const int y = forward ? iy : h - 1 - iy, py = y - step;
@@ -102,28 +115,26 @@ void Pass(const CostVolume& costs, const GreyImage& image, const SgmPenalties& p
     int hmin = 0;
     for (int ix = 0; ix < w; ++ix) {
       const int x = forward ? ix : w - 1 - ix;
-      const std::uint8_t* cost = costs.At(x, y);
-      std::fill(acc, acc + groups, _mm_setzero_si128());
-      std::int16_t* hout = horizontal.At(ix & 1);
-      if (ix == 0)
-        hmin = StartPath(cost, hout, groups, acc);
-      else
-        hmin = PathStep(horizontal.At((ix - 1) & 1), hmin, cost, hout, groups, p1, p2_between(x, y, x - step, y),
-                        acc);
       for (int k = 0; k < 3; ++k) {
         const int px = x + dx[k];
-        std::int16_t* out = cur[static_cast<size_t>(k)].At(x);
-        int& m = cur[static_cast<size_t>(k)].minimum[static_cast<size_t>(x)];
-        if (iy == 0 || px < 0 || px >= w)
-          m = StartPath(cost, out, groups, acc);
-        else
-          m = PathStep(prv[static_cast<size_t>(k)].At(px), prv[static_cast<size_t>(k)].minimum[static_cast<size_t>(px)],
-                       cost, out, groups, p1, p2_between(x, y, px, py), acc);
+        s.out[k] = cur[static_cast<size_t>(k)].At(x);
+        if (iy == 0 || px < 0 || px >= w) {
+          s.prev[k] = zero.At(0), s.prev_min[k] = 0, s.p2[k] = 0;
+        } else {
+          s.prev[k] = prv[static_cast<size_t>(k)].At(px);
+          s.prev_min[k] = prv[static_cast<size_t>(k)].minimum[static_cast<size_t>(px)];
+          s.p2[k] = p2_between(x, y, px, py);
+        }
       }
-      auto* s = reinterpret_cast<__m128i*>(sums + (static_cast<size_t>(y) * w + x) * stride);
-      for (int g = 0; g < groups; ++g)
-        _mm_storeu_si128(s + g, accumulate ? _mm_add_epi16(_mm_loadu_si128(s + g), acc[g])
-                                           : acc[g]);
+      s.out[3] = horizontal.At(ix & 1);
+      if (ix == 0) {
+        s.prev[3] = zero.At(0), s.prev_min[3] = 0, s.p2[3] = 0;
+      } else {
+        s.prev[3] = horizontal.At((ix - 1) & 1), s.prev_min[3] = hmin, s.p2[3] = p2_between(x, y, x - step, y);
+      }
+      Step4(s, costs.At(x, y), groups, p1, sums + (static_cast<size_t>(y) * w + x) * stride, accumulate, new_min);
+      for (int k = 0; k < 3; ++k) cur[static_cast<size_t>(k)].minimum[static_cast<size_t>(x)] = new_min[k];
+      hmin = new_min[3];
     }
   }
 }
