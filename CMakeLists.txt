@@ -32,8 +32,9 @@ list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(VoxfuseDependencies)
 include(VoxfuseHelpers)
 
-# Dependency order: core <- sim, fusion, registration <- recognition; io at the edge; cli on top.
-foreach(module core outliers sim io stereo fusion registration recognition)
+# Dependency order: core <- sim, fusion, registration <- stereo (its mapping library), recognition; io at the edge;
+# cli on top.
+foreach(module core outliers sim io fusion registration stereo recognition)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -89,8 +89,16 @@ void ValidateConfig(const CloudIntegrationConfig& c) {
 }  // namespace
 
 CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points_sensor, const Pose& T_world_sensor,
-                                     double timestamp_s, const CloudIntegrationConfig& config) {
+                                     double timestamp_s, const CloudIntegrationConfig& config,
+                                     const std::vector<double>* height_variance_m2) {
   ValidateConfig(config);
+  if (height_variance_m2) {
+    Require(height_variance_m2->size() == points_sensor.size(),
+            "IntegrateCloud: " + std::to_string(height_variance_m2->size()) + " height variances for " +
+                std::to_string(points_sensor.size()) + " points");
+    for (double v : *height_variance_m2)
+      Require(std::isfinite(v) && v >= 0.0, "IntegrateCloud: height variances must be finite and >= 0");
+  }
   Require(T_world_sensor.matrix().allFinite(), "IntegrateCloud: T_world_sensor is not finite");
   CloudIntegrationStats stats;
   const size_t n = points_sensor.size();
@@ -111,7 +119,7 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     }
   }
   const int threads = ThreadCount(config.num_threads);
-  const bool kalman = config.noise_a_m > 0.0 || config.noise_b > 0.0;
+  const bool kalman = config.noise_a_m > 0.0 || config.noise_b > 0.0 || height_variance_m2 != nullptr;
   const Eigen::Vector3d origin = map.origin_world();
   // Local frame = world shifted by -origin, composed in double before any point is touched.
   const Eigen::Matrix3d R = T_world_sensor.linear();
@@ -142,7 +150,8 @@ CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points
     s.keys[q] = {FloorToInt(u), FloorToInt(v)};
     s.z_m[q] = static_cast<float>(p.z());
     const double sigma = config.noise_a_m + config.noise_b * range;
-    s.noise_var_m2[q] = static_cast<float>(sigma * sigma);
+    s.noise_var_m2[q] = static_cast<float>(height_variance_m2 ? (*height_variance_m2)[static_cast<size_t>(q)]
+                                                              : sigma * sigma);
   }
   stats.points_dropped = dropped;
   // New cells get positions in input order of their first point: the same map for any thread count.

@@ -17,6 +17,7 @@ using fusion_detail::kLeafDim;
 struct DepthKernel {
   const float* depth = nullptr;
   const std::uint8_t* rgb = nullptr;
+  const float* pixel_weight = nullptr;  // optional per-pixel factor
   int width = 0, height = 0;
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float min_depth = 0, max_depth = 0, trunc = 0, max_weight = 0;
@@ -39,6 +40,7 @@ struct DepthKernel {
     const float az[3] = {R_cw_vs(0, 2), R_cw_vs(1, 2), R_cw_vs(2, 2)};
     const float* const dimg = depth;
     const std::uint8_t* const rgb_img = rgb;
+    const float* const pw = pixel_weight;
     const float kfx = fx, kfy = fy, kcx = cx + 0.5f, kcy = cy + 0.5f;
     const float w_f = static_cast<float>(width), h_f = static_cast<float>(height);
     const int w_i = width;
@@ -83,7 +85,7 @@ struct DepthKernel {
             if (sdf < -tr) continue;
             sdf = std::min(sdf, tr);
           }
-          const float w = fusion_detail::SampleWeight(weighting_mode, sdf, tr);
+          const float w = fusion_detail::SampleWeight(weighting_mode, sdf, tr) * (pw ? pw[pix[z]] : 1.0f);
           if (w <= 0.0f) continue;
           if (!have_leaf) view = fusion_detail::MakeView(batch.Acquire(i)), have_leaf = true;
           float rgb_f[3];
@@ -104,7 +106,7 @@ struct DepthKernel {
 };
 
 void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera,
-              const DepthIntegrationConfig& config, const RgbImage* color) {
+              const DepthIntegrationConfig& config, const RgbImage* color, const Image<float>* pixel_weight) {
   const std::string fn = "IntegrateDepth";
   fusion_detail::ValidateCommon(fn, volume, T_world_camera, config.min_depth_m, config.max_depth_m, config.max_weight,
                                 config.num_threads, "depth");
@@ -120,14 +122,23 @@ void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera
                 color->data.size() == static_cast<size_t>(color->width) * color->height * 3,
             fn + ": colour image is " + std::to_string(color->width) + "x" + std::to_string(color->height) +
                 " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  if (pixel_weight) {
+    Require(pixel_weight->width == camera.width && pixel_weight->height == camera.height &&
+                pixel_weight->data.size() == static_cast<size_t>(camera.width) * camera.height,
+            fn + ": pixel weight image is " + std::to_string(pixel_weight->width) + "x" +
+                std::to_string(pixel_weight->height) + " but the camera is " + std::to_string(camera.width) + "x" +
+                std::to_string(camera.height));
+    for (float w : pixel_weight->data)
+      Require(std::isfinite(w) && w >= 0.0f, fn + ": pixel weights must be finite and >= 0, got " + std::to_string(w));
+  }
 }
 
 }  // namespace
 
 IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const PinholeCamera& camera,
                                 const Pose& T_world_camera, const DepthIntegrationConfig& config,
-                                const RgbImage* color) {
-  Validate(volume, depth_m, camera, T_world_camera, config, color);
+                                const RgbImage* color, const Image<float>* pixel_weight) {
+  Validate(volume, depth_m, camera, T_world_camera, config, color, pixel_weight);
   const int threads = fusion_detail::ThreadCount(config.num_threads);
   fusion_detail::DepthBand band{volume.voxel_size_m(), volume.truncation_m(), config.min_depth_m, config.max_depth_m,
                                 config.space_carving};
@@ -142,6 +153,7 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
   DepthKernel k;
   k.depth = depth_m.data.data();
   k.rgb = color ? color->data.data() : nullptr;
+  k.pixel_weight = pixel_weight ? pixel_weight->data.data() : nullptr;
   k.width = camera.width, k.height = camera.height;
   k.fx = static_cast<float>(camera.fx), k.fy = static_cast<float>(camera.fy);
   k.cx = static_cast<float>(camera.cx), k.cy = static_cast<float>(camera.cy);

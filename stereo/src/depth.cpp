@@ -2,6 +2,7 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace voxfuse::stereo {
@@ -24,6 +25,49 @@ DepthImage DisparityToDepth(const DisparityImage& disparity, const RectifiedSter
   for (size_t i = 0; i < disparity.data.size(); ++i)
     if (disparity.data[i] > 0.f) depth.data[i] = static_cast<float>(fb / disparity.data[i]);
   return depth;
+}
+
+DepthImage MatchedDepth(const DisparityResult& result, const RectifiedStereo& stereo, double min_disparity_px) {
+  const DisparityImage& disparity = result.disparity;
+  RequireCamera(disparity.width, disparity.height, stereo, "matched depth");
+  Require(result.status.data.size() == disparity.data.size(), "matched depth: status image size differs");
+  Require(min_disparity_px >= 0 && std::isfinite(min_disparity_px), "matched depth: min_disparity_px must be >= 0");
+  DepthImage depth(disparity.width, disparity.height, 0.f);
+  const double fb = stereo.camera.fx * stereo.baseline;
+  for (size_t i = 0; i < disparity.data.size(); ++i) {
+    const float d = disparity.data[i];
+    if (result.status.data[i] == static_cast<std::uint8_t>(PixelStatus::kMatched) && d > 0.f && d >= min_disparity_px)
+      depth.data[i] = static_cast<float>(fb / d);
+  }
+  return depth;
+}
+
+Image<float> StereoDepthWeights(const DepthImage& depth, const RectifiedStereo& stereo,
+                                const StereoWeightConfig& config) {
+  RequireCamera(depth.width, depth.height, stereo, "stereo depth weights");
+  Require(config.disparity_sigma_px > 0 && std::isfinite(config.disparity_sigma_px),
+          "stereo depth weights: disparity_sigma_px must be positive");
+  Require(config.reference_sigma_m > 0 && std::isfinite(config.reference_sigma_m),
+          "stereo depth weights: reference_sigma_m must be positive");
+  Require(config.min_weight >= 0 && config.min_weight <= 1, "stereo depth weights: min_weight must be in [0, 1]");
+  Image<float> weights(depth.width, depth.height, 0.f);
+  const double k = config.disparity_sigma_px / (stereo.camera.fx * stereo.baseline);  // sigma_z = k z^2
+  for (size_t i = 0; i < depth.data.size(); ++i) {
+    const double z = depth.data[i];
+    if (!(z > 0) || !std::isfinite(z)) continue;
+    const double ratio = config.reference_sigma_m / (k * z * z);
+    const double w = std::min(1.0, ratio * ratio);
+    if (w >= config.min_weight) weights.data[i] = static_cast<float>(w);
+  }
+  return weights;
+}
+
+std::vector<double> HeightVariances(const StereoPoints& points, const Eigen::Vector3d& up_camera) {
+  Require(std::abs(up_camera.norm() - 1.0) < 1e-6, "height variances: up_camera must be a unit vector");
+  std::vector<double> out;
+  out.reserve(points.covariances.size());
+  for (const Eigen::Matrix3d& c : points.covariances) out.push_back(up_camera.dot(c * up_camera));
+  return out;
 }
 
 double DepthSigma(double z, const RectifiedStereo& stereo, double disparity_sigma) {

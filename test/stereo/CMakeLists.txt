@@ -2,6 +2,11 @@
 voxfuse_add_test(test_stereo
   SOURCES test_calibration.cpp test_disparity.cpp test_depth.cpp
   DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_features2d opencv_imgproc opencv_imgcodecs opencv_core)
+# Stereo depth into the map (weights, a KITTI clip fused with ground-truth poses, elevation map).
+if(TARGET voxfuse_stereo_mapping)
+  voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
+endif()
 # voxfuse against SGBM in time, in one process: skipped in Debug and sanitizer builds (OpenCV is not built so).
 voxfuse_add_test(test_stereo_timing SOURCES test_timing.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
   LABELS slow)

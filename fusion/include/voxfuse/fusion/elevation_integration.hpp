@@ -6,6 +6,7 @@
 
 #include <limits>
 #include <optional>
+#include <vector>
 
 namespace voxfuse {
 
@@ -40,8 +41,13 @@ struct CloudIntegrationStats {
 /// in input order, so the map is identical for any thread count. Sets the map origin on first use (see
 /// ElevationMapConfig::origin_world). Coordinates are handled in double relative to the origin, so
 /// georeferenced input keeps sub-millimetre precision.
-/// @throw voxfuse::Error on a non-finite pose or invalid config values.
+/// `height_variance_m2` (optional, one per point): each point's own height variance [m^2], used instead of
+/// sigma(r)^2 and fused by the Kalman filter (sensors whose error is known per point, such as stereo, where it
+/// grows with depth squared; voxfuse::stereo::HeightVariances).
+/// @throw voxfuse::Error on a non-finite pose, invalid config values, or variances of another count, negative
+/// or not finite.
 CloudIntegrationStats IntegrateCloud(ElevationMap& map, const PointCloud& points_sensor, const Pose& T_world_sensor,
-                                     double timestamp_s, const CloudIntegrationConfig& config = {});
+                                     double timestamp_s, const CloudIntegrationConfig& config = {},
+                                     const std::vector<double>* height_variance_m2 = nullptr);
 
 }  // namespace voxfuse

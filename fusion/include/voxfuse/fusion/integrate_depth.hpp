@@ -26,11 +26,17 @@ struct DepthIntegrationConfig {
 /// colour when `color` is given, which enables the volume's colour grid), the weight capped at max_weight.
 /// Leaves are updated in parallel over OpenMP threads. Voxels never updated stay inactive; no empty leaf is
 /// left behind.
+/// `pixel_weight` (optional, same size as the depth image) scales every update from a pixel by that pixel's
+/// weight (>= 0, 0 = the pixel is not fused), multiplied with the Weighting of its sdf: a sensor whose error
+/// varies per pixel (stereo: sigma_z grows with z^2, see voxfuse::stereo::StereoDepthWeights) is averaged by
+/// inverse variance. Weights below the volume's weight step (VoxelCodec::kWeightStep) are lost to rounding once
+/// a voxel holds weight, so callers should normalise them to about 1 for their best pixels.
 /// Deterministic: the result does not depend on num_threads.
-/// @throw voxfuse::Error (before anything is written) when the depth or colour size differs from the camera,
-/// the camera, pose or depth range is invalid, or the viewing frustum leaves the volume's index range.
+/// @throw voxfuse::Error (before anything is written) when the depth, colour or weight size differs from the
+/// camera, a weight is negative or not finite, the camera, pose or depth range is invalid, or the viewing
+/// frustum leaves the volume's index range.
 IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const PinholeCamera& camera,
                                 const Pose& T_world_camera, const DepthIntegrationConfig& config = {},
-                                const RgbImage* color = nullptr);
+                                const RgbImage* color = nullptr, const Image<float>* pixel_weight = nullptr);
 
 }  // namespace voxfuse

@@ -1,0 +1,99 @@
+#include <voxfuse/stereo/sdf_odometry.hpp>
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/registration/tracking.hpp>
+
+#include <chrono>
+#include <cmath>
+
+namespace voxfuse::stereo {
+
+namespace {
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+SdfOdometry::SdfOdometry(const RectifiedStereo& stereo, const SdfOdometryConfig& config)
+    : stereo_(stereo), config_(config) {
+  Require(stereo.baseline > 0 && stereo.camera.fx > 0 && stereo.camera.width > 0 && stereo.camera.height > 0,
+          "SdfOdometry: invalid rectified camera (size, focal length and baseline must be positive)");
+  Require(config.voxel_size_m > 0 && config.truncation_m >= config.voxel_size_m,
+          "SdfOdometry: need voxel_size_m > 0 and truncation_m >= voxel_size_m");
+  Require(config.pixel_stride >= 1, "SdfOdometry: pixel_stride must be >= 1");
+  Require(config.max_registration_depth_m > 0, "SdfOdometry: max_registration_depth_m must be positive");
+  Require(config.min_used_fraction >= 0 && config.min_used_fraction <= 1,
+          "SdfOdometry: min_used_fraction must be in [0, 1]");
+  config_.disparity.num_threads = config.num_threads;
+  config_.fusion.num_threads = config.num_threads;
+  config_.registration.num_threads = config.num_threads;
+  fine_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
+  if (config.coarse_scale > 1.0)
+    coarse_ = std::make_unique<Volume>(
+        VolumeConfig{config.voxel_size_m * config.coarse_scale, config.truncation_m * config.coarse_scale});
+}
+
+SdfOdometry::~SdfOdometry() = default;
+
+SdfOdometryFrame SdfOdometry::AddFrame(const GreyImage& left, const GreyImage& right) {
+  Require(left.width == stereo_.camera.width && left.height == stereo_.camera.height,
+          "SdfOdometry: left image is " + std::to_string(left.width) + "x" + std::to_string(left.height) +
+              ", the camera " + std::to_string(stereo_.camera.width) + "x" + std::to_string(stereo_.camera.height));
+  SdfOdometryFrame frame;
+  frame.index = frames_;
+  auto t0 = std::chrono::steady_clock::now();
+  const StereoDepthFrame depth =
+      ComputeStereoDepth(left, right, stereo_, config_.disparity, config_.fusion, config_.voxel_size_m, workspace_);
+  frame.matched_fraction = depth.disparity.MatchedFraction();
+  double confidence = 0;
+  size_t matched = 0;
+  for (size_t i = 0; i < depth.disparity.status.data.size(); ++i)
+    if (depth.disparity.status.data[i] == static_cast<std::uint8_t>(PixelStatus::kMatched))
+      confidence += depth.disparity.confidence.data[i], ++matched;
+  frame.mean_confidence = matched ? confidence / static_cast<double>(matched) : 0.0;
+  frame.seconds_disparity = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const Pose T_predicted = config_.constant_velocity ? T_world_last_ * T_last_previous_ : T_world_last_;
+  if (frames_ == 0) {
+    frame.tracked = true;
+    frame.T_world_camera = T_world_last_;
+  } else {
+    const std::vector<Eigen::Vector3d> points =
+        BackProjectDepth(depth.depth, stereo_.camera, config_.pixel_stride, config_.fusion.min_depth_m,
+                         std::min(config_.max_registration_depth_m, config_.fusion.max_depth_m));
+    frame.registration_points = points.size();
+    Pose T = T_predicted;
+    if (coarse_) {
+      SdfRegistrationConfig coarse = config_.registration;
+      coarse.kernel.scale_m *= config_.coarse_scale;
+      coarse.translation_eps_m *= config_.coarse_scale;
+      frame.coarse = RegisterToSdf(*coarse_, points, T, coarse);
+      if (frame.coarse.points_used >= 6 && frame.coarse.T_target_source.matrix().allFinite())
+        T = frame.coarse.T_target_source;
+    }
+    frame.fine = RegisterToSdf(*fine_, points, T, config_.registration);
+    frame.used_fraction =
+        points.empty() ? 0.0 : static_cast<double>(frame.fine.points_used) / static_cast<double>(points.size());
+    const double max_score = config_.max_score_m > 0 ? config_.max_score_m : 0.5 * config_.truncation_m;
+    frame.tracked = frame.fine.points_used >= 6 && frame.used_fraction >= config_.min_used_fraction &&
+                    frame.fine.score <= max_score && frame.fine.T_target_source.matrix().allFinite();
+    frame.T_world_camera = frame.tracked ? frame.fine.T_target_source : T_predicted;
+  }
+  frame.seconds_registration = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  if (frame.tracked) {
+    frame.integration = FuseStereoDepth(*fine_, depth, stereo_, frame.T_world_camera, config_.fusion);
+    if (coarse_) FuseStereoDepth(*coarse_, depth, stereo_, frame.T_world_camera, config_.fusion);
+    T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
+    T_world_last_ = frame.T_world_camera;
+  } else {
+    T_world_last_ = T_predicted;  // keep moving with the model; the next frame retries from the prediction
+  }
+  frame.seconds_fusion = Since(t0);
+  ++frames_;
+  return frame;
+}
+
+}  // namespace voxfuse::stereo
