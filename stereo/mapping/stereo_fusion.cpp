@@ -26,6 +26,9 @@ StereoDepthFrame ComputeStereoDepth(const GreyImage& left, const GreyImage& righ
   for (float& z : frame.depth.data)
     if (z < config.min_depth_m || z > config.max_depth_m) z = 0.f;
   frame.weights = StereoDepthWeights(frame.depth, stereo, Weights(config, voxel_size_m));
+  // Pixels too far to count are dropped from the depth too, so fusion does not visit their leaves.
+  for (size_t i = 0; i < frame.depth.data.size(); ++i)
+    if (!(frame.weights.data[i] > 0.f)) frame.depth.data[i] = 0.f;
   return frame;
 }
 

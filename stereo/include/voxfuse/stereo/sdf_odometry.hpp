@@ -11,13 +11,22 @@
 
 namespace voxfuse::stereo {
 
+/// The SDF tracker's settings for stereo: a sample needs every one of its 8 voxels observed at all (weight at
+/// least 1/32: two far pixels, or one at 2.4x the depth whose sigma is half a voxel), as stereo weights are below 1
+/// for all but the nearest pixels.
+inline SdfRegistrationConfig StereoRegistrationConfig() {
+  SdfRegistrationConfig c;
+  c.min_weight = 1.0f / 32.0f;
+  return c;
+}
+
 struct SdfOdometryConfig {
   DisparityConfig disparity;  ///< num_disparities should cover the nearest depth: d_max = fx b / z_min
   StereoFusionConfig fusion;
   double voxel_size_m = 0.1;   ///< fine volume [m]
   double truncation_m = 0.4;   ///< fine volume [m]
   double coarse_scale = 4.0;   ///< coarse volume: voxel and truncation times this; <= 1 disables it
-  SdfRegistrationConfig registration;  ///< both volumes (kernel scale is multiplied by coarse_scale there)
+  SdfRegistrationConfig registration = StereoRegistrationConfig();  ///< both volumes (kernel scale is multiplied by coarse_scale there)
   int pixel_stride = 4;                ///< registration uses every n-th matched pixel in u and v
   double max_registration_depth_m = 25.0;  ///< farther pixels are fused but not registered (sigma_z ~ z^2) [m]
   bool constant_velocity = true;           ///< predict with the last motion (else the last pose)

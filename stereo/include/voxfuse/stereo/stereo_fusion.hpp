@@ -22,7 +22,7 @@ struct StereoFusionConfig {
 /// One rectified pair as fusion uses it.
 struct StereoDepthFrame {
   DisparityResult disparity;
-  DepthImage depth;      ///< matched pixels within [min_depth_m, max_depth_m], 0 elsewhere [m]
+  DepthImage depth;      ///< matched pixels within [min_depth_m, max_depth_m] and weight > 0, 0 elsewhere [m]
   Image<float> weights;  ///< StereoDepthWeights of `depth` (0 where not fused)
 };
 
