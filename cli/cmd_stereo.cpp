@@ -177,13 +177,20 @@ int Run(const std::vector<std::string>& raw) {
              {"trunc", "truncation [m] (default 4 voxels)", true, false, ""},
              {"max-disparity", "disparities 0..N-1 are searched (default 128 KITTI, 64 EuRoC)", true, false, ""},
              {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
+             {"stride", "registration uses every n-th matched pixel in u and v", true, false, "4"},
+             {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
+              true, false, ""},
+             {"coarse-scale", "the coarse twin volume's voxels are this many times larger (<= 1: none)", true, false,
+              "2"},
+             {"coarse-bootstrap-only", "track the coarse volume only without a motion model (default: every frame)",
+              false, false, ""},
              {"threads", "threads (0 = all cores); results do not depend on it", true, false, "0"},
              {"json", "print the summary as one JSON object", false, false, ""}},
             raw);
   if (args.help()) {
     std::cout << "Stereo odometry and mapping of a clip of stereo pairs. Pipeline " << kSdfPipeline << ": disparity\n"
               << "(census + 8-path SGM), depth of the matched pixels, registration of each frame to the TSDF volume\n"
-                 "(point-to-SDF, a 4x coarser twin volume first, constant-velocity prediction), fusion with\n"
+                 "(point-to-SDF, a 2x coarser twin volume first, constant-velocity prediction), fusion with\n"
                  "inverse-variance weights (sigma_z = z^2 sigma_d / (f b)). Writes poses.txt (KITTI, row 0 =\n"
                  "identity, left camera to world), trajectory.txt (TUM), map.vdb, mesh.ply and fom.jsonl (per frame:\n"
                  "the figures of merit of each stage). With ground truth, reports the end-point drift in % of the\n"
@@ -210,7 +217,15 @@ int Run(const std::vector<std::string>& raw) {
   config.fusion.max_depth_m = args.Has("max-depth") ? args.GetPositive("max-depth") : (kitti ? 40.0 : 6.0);
   config.fusion.min_depth_m = kitti ? 1.0 : 0.3;
   if (config.fusion.max_depth_m <= config.fusion.min_depth_m) throw UsageError("--max-depth is below the minimum depth");
-  config.max_registration_depth_m = kitti ? 25.0 : config.fusion.max_depth_m;
+  config.max_registration_depth_m = args.Has("max-registration-depth") ? args.GetPositive("max-registration-depth")
+                                                                       : (kitti ? 25.0 : config.fusion.max_depth_m);
+  const long stride = args.GetInt("stride");
+  if (stride < 1 || stride > 64) throw UsageError("--stride must be in 1..64");
+  config.pixel_stride = static_cast<int>(stride);
+  config.coarse_scale = args.GetDouble("coarse-scale");
+  config.coarse_every_frame = !args.Has("coarse-bootstrap-only");
+  if (!std::isfinite(config.coarse_scale) || config.coarse_scale > 64)
+    throw UsageError("--coarse-scale must be finite and at most 64");
   config.registration.kernel.scale_m = config.voxel_size_m;
   config.num_threads = static_cast<int>(threads);
   const fs::path out = args.Get("out");

@@ -64,7 +64,7 @@ SdfOdometryFrame SdfOdometry::AddFrame(const GreyImage& left, const GreyImage& r
                          std::min(config_.max_registration_depth_m, config_.fusion.max_depth_m));
     frame.registration_points = points.size();
     Pose T = T_predicted;
-    if (coarse_) {
+    if (coarse_ && (config_.coarse_every_frame || !have_motion_)) {
       SdfRegistrationConfig coarse = config_.registration;
       coarse.kernel.scale_m *= config_.coarse_scale;
       coarse.translation_eps_m *= config_.coarse_scale;
@@ -88,8 +88,10 @@ SdfOdometryFrame SdfOdometry::AddFrame(const GreyImage& left, const GreyImage& r
     if (coarse_) FuseStereoDepth(*coarse_, depth, stereo_, frame.T_world_camera, config_.fusion);
     T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
     T_world_last_ = frame.T_world_camera;
+    have_motion_ = frames_ > 0;
   } else {
     T_world_last_ = T_predicted;  // keep moving with the model; the next frame retries from the prediction
+    have_motion_ = false;
   }
   frame.seconds_fusion = Since(t0);
   ++frames_;

@@ -25,7 +25,10 @@ struct SdfOdometryConfig {
   StereoFusionConfig fusion;
   double voxel_size_m = 0.1;   ///< fine volume [m]
   double truncation_m = 0.4;   ///< fine volume [m]
-  double coarse_scale = 4.0;   ///< coarse volume: voxel and truncation times this; <= 1 disables it
+  double coarse_scale = 2.0;   ///< coarse volume: voxel and truncation times this; <= 1 disables it
+  /// Track the coarse volume first on every frame; false: only while there is no motion model (the second frame
+  /// and after a lost one), where the prediction can be a whole frame's motion away.
+  bool coarse_every_frame = true;
   SdfRegistrationConfig registration = StereoRegistrationConfig();  ///< both volumes (kernel scale is multiplied by coarse_scale there)
   int pixel_stride = 4;                ///< registration uses every n-th matched pixel in u and v
   double max_registration_depth_m = 25.0;  ///< farther pixels are fused but not registered (sigma_z ~ z^2) [m]
@@ -73,6 +76,7 @@ class SdfOdometry {
   Pose T_world_last_ = Pose::Identity();
   Pose T_last_previous_ = Pose::Identity();
   size_t frames_ = 0;
+  bool have_motion_ = false;  ///< T_last_previous_ comes from two tracked frames
 };
 
 }  // namespace voxfuse::stereo
