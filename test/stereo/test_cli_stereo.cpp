@@ -1,0 +1,65 @@
+// voxfuse stereo end to end on the first frames of the KITTI 06 clip, and its refusals of bad input.
+#include <voxfuse/io/trajectory_io.hpp>
+
+#include "cli_run.hpp"
+#include "stereo_test_util.hpp"
+
+#include <fstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+using voxfuse::test::JsonField;
+using voxfuse::test::RunCli;
+using voxfuse::test::RunResult;
+
+// Five frames (4.8 m): every output written, row 0 the identity, no frame lost, one fom line per frame, and the
+// drift within the bar for every pipeline (5 % of the path; the full clip measures 1.9 %).
+TEST(CliStereo, KittiFramesGivePosesMapAndFiguresOfMerit) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  const auto dir = voxfuse::test::ScratchDir("cli_stereo");
+  const RunResult r = RunCli("stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() +
+                             " --pipeline SdfTrackingFromStereo --frames 5 --threads 2 --out " + dir.string() +
+                             " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(JsonField(r.output, "frames"), 5.0);
+  EXPECT_EQ(JsonField(r.output, "lost_frames"), 0.0);
+  EXPECT_GT(JsonField(r.output, "seconds_per_frame"), 0.0);
+  EXPECT_NEAR(JsonField(r.output, "path_length_m"), 4.77, 0.05);
+  EXPECT_LT(JsonField(r.output, "drift_percent"), 5.0);
+  EXPECT_LT(JsonField(r.output, "ate_rmse_m"), 0.2);
+  for (const char* file : {"poses.txt", "trajectory.txt", "map.vdb", "mesh.ply", "fom.jsonl"})
+    EXPECT_TRUE(fs::is_regular_file(dir / file)) << file;
+  const auto poses = voxfuse::io::ReadKittiTrajectory(dir / "poses.txt").poses;
+  ASSERT_EQ(poses.size(), 5u);
+  EXPECT_TRUE(poses[0].isApprox(voxfuse::Pose::Identity(), 1e-12));
+  EXPECT_GT(poses[4].translation().z(), 4.0);  // the car drives forward along the camera's z
+  std::ifstream fom(dir / "fom.jsonl");
+  std::string line;
+  size_t lines = 0;
+  while (std::getline(fom, line)) {
+    ++lines;
+    EXPECT_NE(line.find("\"used_fraction\""), std::string::npos) << line;
+    EXPECT_NE(line.find("\"matched_fraction\""), std::string::npos) << line;
+  }
+  EXPECT_EQ(lines, 5u);
+}
+
+TEST(CliStereo, BadInputIsNamed) {
+  const auto dir = voxfuse::test::ScratchDir("cli_stereo_bad");
+  RunResult r = RunCli("stereo --kitti " + (dir / "none").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("none"), std::string::npos) << r.output;
+  r = RunCli("stereo --kitti " + dir.string() + " --pipeline Nope --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("Nope"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("SdfTrackingFromStereo"), std::string::npos) << r.output;
+  r = RunCli("stereo --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--kitti"), std::string::npos) << r.output;
+  r = RunCli("stereo --kitti " + dir.string() + " --voxel 0 --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--voxel"), std::string::npos) << r.output;
+}
+
+}  // namespace
