@@ -173,7 +173,7 @@ int Run(const std::vector<std::string>& raw) {
               true, false, kSdfPipeline},
              {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
              {"frames", "use at most this many frames (0 = all)", true, false, "0"},
-             {"voxel", "voxel size [m] (default 0.1 for KITTI, 0.04 for EuRoC)", true, false, ""},
+             {"voxel", "voxel size [m] (default 0.1 for KITTI, 0.02 for EuRoC)", true, false, ""},
              {"trunc", "truncation [m] (default 4 voxels)", true, false, ""},
              {"max-disparity", "disparities 0..N-1 are searched (default 128 KITTI, 64 EuRoC)", true, false, ""},
              {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
@@ -207,7 +207,7 @@ int Run(const std::vector<std::string>& raw) {
   if (frames_limit < 0) throw UsageError("--frames must be >= 0");
   if (threads < 0 || threads > 1024) throw UsageError("--threads must be in 0..1024");
   stereo::SdfOdometryConfig config;
-  config.voxel_size_m = args.Has("voxel") ? args.GetPositive("voxel") : (kitti ? 0.1 : 0.04);
+  config.voxel_size_m = args.Has("voxel") ? args.GetPositive("voxel") : (kitti ? 0.1 : 0.02);
   if (config.voxel_size_m < 1e-3 || config.voxel_size_m > 10) throw UsageError("--voxel must be in [0.001, 10]");
   config.truncation_m = args.Has("trunc") ? args.GetPositive("trunc") : 4.0 * config.voxel_size_m;
   if (config.truncation_m < config.voxel_size_m) throw UsageError("--trunc must be at least --voxel");
