@@ -129,7 +129,8 @@ void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera
                 std::to_string(pixel_weight->height) + " but the camera is " + std::to_string(camera.width) + "x" +
                 std::to_string(camera.height));
     for (float w : pixel_weight->data)
-      Require(std::isfinite(w) && w >= 0.0f, fn + ": pixel weights must be finite and >= 0, got " + std::to_string(w));
+      if (!(std::isfinite(w) && w >= 0.0f))  // message built only on failure: this runs once per pixel
+        throw Error(fn + ": pixel weights must be finite and >= 0, got " + std::to_string(w));
   }
 }
 
