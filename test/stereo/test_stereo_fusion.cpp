@@ -43,6 +43,35 @@ TEST(StereoWeights, FollowInverseDepthVariance) {
   ExpectErrorWith([&] { StereoDepthWeights(DepthImage(10, 10, 1.f), rig); }, {"10x10", "64x48"});
 }
 
+// IntegrateDepth's pixel weights: two fronto-parallel walls at 1.00 m (weight 1) and 1.03 m (weight 3) fuse to
+// their weighted mean, 1.0225 m (unweighted: 1.015 m); weight-0 pixels change nothing; bad weights are named.
+// Tolerance 2 mm: the rendered crossing interpolates linearly between voxels of a planar TSDF (exact up to the
+// 16-bit sdf step, truncation / 32767) and the raycast's refinement; the two hypotheses are 7.5 mm apart.
+TEST(StereoWeights, IntegrateDepthAveragesByPixelWeight) {
+  const PinholeCamera camera{64, 48, 50.0, 50.0, 31.5, 23.5};
+  Volume volume({0.02, 0.08});
+  DepthIntegrationConfig config;
+  const DepthImage near_wall(64, 48, 1.00f), far_wall(64, 48, 1.03f);
+  const Image<float> one(64, 48, 1.f), three(64, 48, 3.f), zero(64, 48, 0.f);
+  IntegrateDepth(volume, near_wall, camera, Pose::Identity(), config, nullptr, &one);
+  IntegrateDepth(volume, far_wall, camera, Pose::Identity(), config, nullptr, &three);
+  const IntegrationStats none = IntegrateDepth(volume, DepthImage(64, 48, 0.9f), camera, Pose::Identity(), config,
+                                               nullptr, &zero);
+  EXPECT_EQ(none.voxel_updates, 0u);
+  RaycastConfig rc;
+  rc.max_depth_m = 2.0;
+  const RaycastImage render = Raycast(volume, camera, Pose::Identity(), rc);
+  EXPECT_NEAR(render.depth(32, 24), 1.0225, 0.002);
+  EXPECT_NEAR(render.depth(10, 40), 1.0225, 0.002);
+  Image<float> bad(64, 48, 1.f);
+  bad(3, 3) = -1.f;
+  ExpectErrorWith([&] { IntegrateDepth(volume, near_wall, camera, Pose::Identity(), config, nullptr, &bad); },
+                  {"pixel weights", "-1"});
+  const Image<float> small(10, 10, 1.f);
+  ExpectErrorWith([&] { IntegrateDepth(volume, near_wall, camera, Pose::Identity(), config, nullptr, &small); },
+                  {"pixel weight image", "10x10"});
+}
+
 struct KittiClip {
   std::vector<GreyImage> left, right;
   std::vector<Pose> poses;
