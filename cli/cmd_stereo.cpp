@@ -13,6 +13,7 @@
 #include <voxfuse/registration/trajectory_eval.hpp>
 #include <voxfuse/stereo/calibration.hpp>
 #include <voxfuse/stereo/rectification.hpp>
+#include <voxfuse/stereo/icp_odometry.hpp>
 #include <voxfuse/stereo/sdf_odometry.hpp>
 
 #include <algorithm>
@@ -30,6 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kSdfPipeline = "SdfTrackingFromStereo";
+constexpr const char* kIcpPipeline = "DenseRegistrationFromStereo";
 
 /// A clip of rectified grey pairs with optional ground truth (left rectified camera to world).
 struct Clip {
@@ -169,7 +171,8 @@ int Run(const std::vector<std::string>& raw) {
              {"euroc", "EuRoC folder (mav0/cam0, mav0/cam1 with sensor.yaml; optional groundtruth/*.txt)", true,
               false, ""},
              {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
-                                                      "SDF tracker, then fused)",
+                                                      "SDF tracker, then fused) or " + kIcpPipeline +
+                              " (point-to-plane ICP between consecutive stereo clouds, then fused)",
               true, false, kSdfPipeline},
              {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
              {"frames", "use at most this many frames (0 = all)", true, false, "0"},
@@ -200,8 +203,10 @@ int Run(const std::vector<std::string>& raw) {
   }
   if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
   const std::string pipeline = args.Get("pipeline");
-  if (pipeline != kSdfPipeline)
-    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline);
+  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline)
+    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + " and " +
+                     kIcpPipeline);
+  const bool icp = pipeline == kIcpPipeline;
   const bool kitti = args.Has("kitti");
   const long frames_limit = args.GetInt("frames"), threads = args.GetInt("threads");
   if (frames_limit < 0) throw UsageError("--frames must be >= 0");
@@ -234,7 +239,22 @@ int Run(const std::vector<std::string>& raw) {
   const Clip clip = kitti ? ReadKitti(args.Get("kitti")) : ReadEuroc(args.Get("euroc"));
   size_t count = clip.left.size();
   if (frames_limit > 0) count = std::min(count, static_cast<size_t>(frames_limit));
-  stereo::SdfOdometry odometry(clip.stereo, config);
+  std::optional<stereo::SdfOdometry> sdf_odometry;
+  std::optional<stereo::IcpOdometry> icp_odometry;
+  if (icp) {
+    stereo::IcpOdometryConfig ic;
+    ic.disparity = config.disparity;
+    ic.fusion = config.fusion;
+    ic.voxel_size_m = config.voxel_size_m;
+    ic.truncation_m = config.truncation_m;
+    ic.max_registration_depth_m = config.max_registration_depth_m;
+    ic.icp.source_voxel_m = ic.icp.target_voxel_m = 2.0 * config.voxel_size_m;
+    ic.num_threads = config.num_threads;
+    icp_odometry.emplace(clip.stereo, ic);
+  } else {
+    sdf_odometry.emplace(clip.stereo, config);
+  }
+  const Volume& volume = icp ? icp_odometry->volume() : sdf_odometry->volume();
   io::Trajectory trajectory;
   std::ostringstream fom;
   size_t lost = 0;
@@ -244,22 +264,36 @@ int Run(const std::vector<std::string>& raw) {
   for (size_t i = 0; i < count; ++i) {
     stereo::GreyImage left = stereo::ReadGrey(clip.left[i]), right = stereo::ReadGrey(clip.right[i]);
     if (clip.rectification) std::tie(left, right) = stereo::RectifyPair(*clip.rectification, left, right);
-    const stereo::SdfOdometryFrame f = odometry.AddFrame(left, right);
-    seconds_compute += f.seconds_disparity + f.seconds_registration + f.seconds_fusion;
-    lost += f.tracked ? 0 : 1;
+    JsonObject disparity, registration, fusion, line;
+    bool tracked = false;
+    Pose T_world_camera = Pose::Identity();
+    if (icp) {
+      const stereo::IcpOdometryFrame f = icp_odometry->AddFrame(left, right);
+      seconds_compute += f.seconds_disparity + f.seconds_registration + f.seconds_fusion;
+      tracked = f.tracked, T_world_camera = f.T_world_camera;
+      disparity.Add("matched_fraction", f.matched_fraction).Add("seconds", f.seconds_disparity);
+      registration.Add("points", f.cloud_points).Add("used_fraction", f.used_fraction)
+          .Add("mean_plane_distance_m", f.icp.score).Add("rmse_m", f.icp.rmse).Add("iterations", f.icp.iterations)
+          .Add("converged", f.icp.converged).Add("seconds", f.seconds_registration);
+      fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
+          .Add("seconds", f.seconds_fusion);
+    } else {
+      const stereo::SdfOdometryFrame f = sdf_odometry->AddFrame(left, right);
+      seconds_compute += f.seconds_disparity + f.seconds_registration + f.seconds_fusion;
+      tracked = f.tracked, T_world_camera = f.T_world_camera;
+      disparity.Add("matched_fraction", f.matched_fraction).Add("mean_confidence", f.mean_confidence)
+          .Add("seconds", f.seconds_disparity);
+      registration.Add("points", f.registration_points).Add("used_fraction", f.used_fraction)
+          .Add("mean_abs_sdf_m", f.fine.score).Add("rmse_m", f.fine.rmse).Add("iterations", f.fine.iterations)
+          .Add("coarse_used", f.coarse.points_used).Add("coarse_mean_abs_sdf_m", f.coarse.score)
+          .Add("converged", f.fine.converged).Add("seconds", f.seconds_registration);
+      fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
+          .Add("seconds", f.seconds_fusion);
+    }
+    lost += tracked ? 0 : 1;
     trajectory.timestamps.push_back(clip.times[i]);
-    trajectory.poses.push_back(f.T_world_camera);
-    JsonObject disparity, registration, fusion;
-    disparity.Add("matched_fraction", f.matched_fraction).Add("mean_confidence", f.mean_confidence)
-        .Add("seconds", f.seconds_disparity);
-    registration.Add("points", f.registration_points).Add("used_fraction", f.used_fraction)
-        .Add("mean_abs_sdf_m", f.fine.score).Add("rmse_m", f.fine.rmse).Add("iterations", f.fine.iterations)
-        .Add("coarse_used", f.coarse.points_used).Add("coarse_mean_abs_sdf_m", f.coarse.score)
-        .Add("converged", f.fine.converged).Add("seconds", f.seconds_registration);
-    fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
-        .Add("seconds", f.seconds_fusion);
-    JsonObject line;
-    line.Add("frame", i).Add("tracked", f.tracked).Add("disparity", disparity).Add("registration", registration)
+    trajectory.poses.push_back(T_world_camera);
+    line.Add("frame", i).Add("tracked", tracked).Add("disparity", disparity).Add("registration", registration)
         .Add("fusion", fusion);
     fom << line.str() << "\n";
     progress.Update(i + 1);
@@ -269,8 +303,8 @@ int Run(const std::vector<std::string>& raw) {
   io::WriteKittiTrajectory(out / "poses.txt", trajectory);
   io::WriteTumTrajectory(out / "trajectory.txt", trajectory);
   io::WriteFileAtomically(out / "fom.jsonl", fom.str());
-  io::SaveVolume(odometry.volume(), out / "map.vdb");
-  io::WriteMeshPly(ExtractMesh(odometry.volume()), out / "mesh.ply");
+  io::SaveVolume(volume, out / "map.vdb");
+  io::WriteMeshPly(ExtractMesh(volume), out / "mesh.ply");
 
   JsonObject json;
   json.Add("pipeline", pipeline)
@@ -279,7 +313,7 @@ int Run(const std::vector<std::string>& raw) {
       .Add("seconds_per_frame", seconds / static_cast<double>(count))
       .Add("compute_seconds_per_frame", seconds_compute / static_cast<double>(count))
       .Add("voxel_size_m", config.voxel_size_m)
-      .Add("active_voxels", odometry.volume().ActiveVoxelCount());
+      .Add("active_voxels", volume.ActiveVoxelCount());
   std::optional<Metrics> m;
   if (clip.ground_truth.size() >= clip.left.size()) {
     m = Evaluate(trajectory.poses, std::vector<Pose>(clip.ground_truth.begin(), clip.ground_truth.begin() + count));
