@@ -14,12 +14,12 @@ using voxfuse::test::RunCli;
 using voxfuse::test::RunResult;
 
 // Five frames (4.8 m): every output written, row 0 the identity, no frame lost, one fom line per frame, and the
-// drift within the bar for every pipeline (5 % of the path; the full clip measures 1.9 %).
-TEST(CliStereo, KittiFramesGivePosesMapAndFiguresOfMerit) {
-  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
-  const auto dir = voxfuse::test::ScratchDir("cli_stereo");
+// drift within the bar for every pipeline (5 % of the path; the full clip measures 1.9 % with the SDF
+// tracker, 1.2 % with ICP).
+void RunKittiFrames(const std::string& pipeline) {
+  const auto dir = voxfuse::test::ScratchDir("cli_stereo_" + pipeline);
   const RunResult r = RunCli("stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() +
-                             " --pipeline SdfTrackingFromStereo --frames 5 --threads 2 --out " + dir.string() +
+                             " --pipeline " + pipeline + " --frames 5 --threads 2 --out " + dir.string() +
                              " --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(JsonField(r.output, "frames"), 5.0);
@@ -39,10 +39,20 @@ TEST(CliStereo, KittiFramesGivePosesMapAndFiguresOfMerit) {
   size_t lines = 0;
   while (std::getline(fom, line)) {
     ++lines;
-    EXPECT_NE(line.find("\"used_fraction\""), std::string::npos) << line;
+    EXPECT_NE(line.find("\"used_fraction\""), std::string::npos) << line;  // the registration's inlier share
     EXPECT_NE(line.find("\"matched_fraction\""), std::string::npos) << line;
   }
   EXPECT_EQ(lines, 5u);
+}
+
+TEST(CliStereo, SdfTrackingOnKittiFrames) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  RunKittiFrames("SdfTrackingFromStereo");
+}
+
+TEST(CliStereo, DenseRegistrationOnKittiFrames) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  RunKittiFrames("DenseRegistrationFromStereo");
 }
 
 TEST(CliStereo, BadInputIsNamed) {
@@ -54,6 +64,7 @@ TEST(CliStereo, BadInputIsNamed) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("Nope"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("SdfTrackingFromStereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("DenseRegistrationFromStereo"), std::string::npos) << r.output;
   r = RunCli("stereo --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--kitti"), std::string::npos) << r.output;
