@@ -180,7 +180,9 @@ int Run(const std::vector<std::string>& raw) {
              {"trunc", "truncation [m] (default 4 voxels)", true, false, ""},
              {"max-disparity", "disparities 0..N-1 are searched (default 128 KITTI, 64 EuRoC)", true, false, ""},
              {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
-             {"stride", "registration uses every n-th matched pixel in u and v", true, false, "4"},
+             {"stride", "registration uses every n-th matched pixel in u and v (default 4 SDF tracker, 2 ICP)", true,
+              false, ""},
+             {"icp-voxel", "ICP: both clouds voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
              {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
               true, false, ""},
              {"coarse-scale", "the coarse twin volume's voxels are this many times larger (<= 1: none)", true, false,
@@ -224,7 +226,7 @@ int Run(const std::vector<std::string>& raw) {
   if (config.fusion.max_depth_m <= config.fusion.min_depth_m) throw UsageError("--max-depth is below the minimum depth");
   config.max_registration_depth_m = args.Has("max-registration-depth") ? args.GetPositive("max-registration-depth")
                                                                        : (kitti ? 25.0 : config.fusion.max_depth_m);
-  const long stride = args.GetInt("stride");
+  const long stride = args.Has("stride") ? args.GetInt("stride") : 4;
   if (stride < 1 || stride > 64) throw UsageError("--stride must be in 1..64");
   config.pixel_stride = static_cast<int>(stride);
   config.coarse_scale = args.GetDouble("coarse-scale");
@@ -248,7 +250,9 @@ int Run(const std::vector<std::string>& raw) {
     ic.voxel_size_m = config.voxel_size_m;
     ic.truncation_m = config.truncation_m;
     ic.max_registration_depth_m = config.max_registration_depth_m;
-    ic.icp.source_voxel_m = ic.icp.target_voxel_m = 2.0 * config.voxel_size_m;
+    ic.icp.source_voxel_m = ic.icp.target_voxel_m =
+        args.Has("icp-voxel") ? args.GetPositive("icp-voxel") : 2.0 * config.voxel_size_m;
+    if (args.Has("stride")) ic.pixel_stride = config.pixel_stride;
     ic.num_threads = config.num_threads;
     icp_odometry.emplace(clip.stereo, ic);
   } else {

@@ -4,8 +4,9 @@ voxfuse_add_test(test_stereo
   DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_features2d opencv_imgproc opencv_imgcodecs opencv_core)
 # Stereo depth into the map (weights, a KITTI clip fused with ground-truth poses, elevation map).
 if(TARGET voxfuse_stereo_mapping)
+  # slow: 20 KITTI frames matched and fused (~8 s idle in Release, minutes under the sanitizers)
   voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
-    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
 endif()
 # voxfuse against SGBM in time, in one process: skipped in Debug and sanitizer builds (OpenCV is not built so).
 voxfuse_add_test(test_stereo_timing SOURCES test_timing.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
@@ -18,7 +19,8 @@ if(TARGET voxfuse)
   add_dependencies(test_cli_disparity voxfuse)
 endif()
 if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
-  voxfuse_add_test(test_cli_stereo SOURCES test_cli_stereo.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core)
+  voxfuse_add_test(test_cli_stereo SOURCES test_cli_stereo.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
+    LABELS slow)
   target_include_directories(test_cli_stereo PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
   target_compile_definitions(test_cli_stereo PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
   add_dependencies(test_cli_stereo voxfuse)
