@@ -183,6 +183,8 @@ int Run(const std::vector<std::string>& raw) {
              {"stride", "registration uses every n-th matched pixel in u and v (default 4 SDF tracker, 2 ICP)", true,
               false, ""},
              {"icp-voxel", "ICP: both clouds voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
+             {"icp-objective", "ICP residual: plane (point-to-plane), symmetric or gicp (plane-to-plane)", true, false,
+              "plane"},
              {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
               true, false, ""},
              {"coarse-scale", "the coarse twin volume's voxels are this many times larger (<= 1: none)", true, false,
@@ -253,6 +255,15 @@ int Run(const std::vector<std::string>& raw) {
     ic.icp.source_voxel_m = ic.icp.target_voxel_m =
         args.Has("icp-voxel") ? args.GetPositive("icp-voxel") : 2.0 * config.voxel_size_m;
     if (args.Has("stride")) ic.pixel_stride = config.pixel_stride;
+    const std::string objective = args.Get("icp-objective");
+    if (objective == "plane")
+      ic.icp.plane_objective = PlaneObjective::kPointToPlane;
+    else if (objective == "symmetric")
+      ic.icp.plane_objective = PlaneObjective::kSymmetric;
+    else if (objective == "gicp")
+      ic.icp.plane_objective = PlaneObjective::kPlaneToPlane;
+    else
+      throw UsageError("--icp-objective must be plane, symmetric or gicp, got '" + objective + "'");
     ic.num_threads = config.num_threads;
     icp_odometry.emplace(clip.stereo, ic);
   } else {
