@@ -2,6 +2,12 @@
 voxfuse_add_test(test_stereo
   SOURCES test_calibration.cpp test_disparity.cpp test_depth.cpp
   DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_features2d opencv_imgproc opencv_imgcodecs opencv_core)
+# Stereo depth into the map (weights, a KITTI clip fused with ground-truth poses, elevation map).
+if(TARGET voxfuse_stereo_mapping)
+  # slow: 20 KITTI frames matched and fused (~8 s idle in Release, minutes under the sanitizers)
+  voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+endif()
 # voxfuse against SGBM in time, in one process: skipped in Debug and sanitizer builds (OpenCV is not built so).
 voxfuse_add_test(test_stereo_timing SOURCES test_timing.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
   LABELS slow)
@@ -11,4 +17,11 @@ if(TARGET voxfuse)
   target_include_directories(test_cli_disparity PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
   target_compile_definitions(test_cli_disparity PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
   add_dependencies(test_cli_disparity voxfuse)
+endif()
+if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
+  voxfuse_add_test(test_cli_stereo SOURCES test_cli_stereo.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
+    LABELS slow)
+  target_include_directories(test_cli_stereo PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
+  target_compile_definitions(test_cli_stereo PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
+  add_dependencies(test_cli_stereo voxfuse)
 endif()
