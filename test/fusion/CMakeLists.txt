@@ -5,3 +5,5 @@ voxfuse_add_test(test_fusion_real SOURCES test_fusion_real.cpp DEPS voxfuse::fus
 voxfuse_add_test(test_dem_map SOURCES test_elevation_map.cpp DEPS voxfuse::fusion)
 voxfuse_add_test(test_dem_sim SOURCES test_dem_sim.cpp DEPS voxfuse::fusion voxfuse::sim)
 voxfuse_add_test(test_dem_las SOURCES test_dem_las.cpp DEPS voxfuse::fusion voxfuse::io)
+# Bounded maps: eviction beyond a radius around the sensor.
+voxfuse_add_test(test_bounded_map SOURCES test_bounded_map.cpp DEPS voxfuse::fusion voxfuse::sim)
