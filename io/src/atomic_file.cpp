@@ -3,11 +3,15 @@
 #include <voxfuse/core/error.hpp>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <mutex>
+#include <set>
 #include <string>
 #include <system_error>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 namespace voxfuse::io {
@@ -35,7 +39,67 @@ void RemoveQuietly(const fs::path& path) {
   fs::remove(path, ec);
 }
 
+bool AllDigits(const std::string& s, size_t begin, size_t end) {
+  if (begin >= end) return false;
+  for (size_t i = begin; i < end; ++i)
+    if (s[i] < '0' || s[i] > '9') return false;
+  return true;
+}
+
+/// The writer's pid when `name` has TemporaryPathFor's form ".<stem>.tmp<pid>_<n><ext>" (ext empty or a dot and
+/// no further dot), else -1. The stem may itself contain ".tmp" (and the extension be ".tmp"), so every
+/// occurrence is tried from the last.
+long TemporaryWriterPid(const std::string& name) {
+  if (name.size() < 8 || name[0] != '.') return -1;
+  for (size_t tmp = name.rfind(".tmp"); tmp != std::string::npos && tmp > 0; tmp = name.rfind(".tmp", tmp - 1)) {
+    const size_t underscore = name.find('_', tmp + 4);
+    if (underscore == std::string::npos || !AllDigits(name, tmp + 4, underscore) || underscore - (tmp + 4) > 9)
+      continue;
+    const size_t ext = name.find('.', underscore + 1);
+    if (!AllDigits(name, underscore + 1, ext == std::string::npos ? name.size() : ext)) continue;
+    if (ext != std::string::npos && name.find('.', ext + 1) != std::string::npos) continue;
+    return std::stol(name.substr(tmp + 4, underscore - (tmp + 4)));
+  }
+  return -1;
+}
+
+/// True unless the process `pid` certainly does not exist (kill(pid, 0) says ESRCH; EPERM means it exists).
+bool ProcessMayExist(long pid) {
+  if (pid <= 0) return true;
+  return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH;
+}
+
+/// Cleans `folder` the first time this process writes into it: stale temporaries only appear when a writer dies,
+/// so once per folder keeps writers of thousands of files into one folder from rescanning it every time.
+void RemoveStaleTemporariesOnce(const fs::path& folder) {
+  static std::mutex mutex;
+  static std::set<std::string> cleaned;
+  std::error_code ec;
+  const fs::path key = fs::absolute(folder, ec);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!cleaned.insert((ec ? folder : key).lexically_normal().string()).second) return;
+  }
+  RemoveStaleTemporaries(folder);
+}
+
 }  // namespace
+
+size_t RemoveStaleTemporaries(const fs::path& folder) {
+  size_t removed = 0;
+  std::error_code ec;
+  fs::directory_iterator it(folder, ec), end;
+  for (; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const long pid = TemporaryWriterPid(name);
+    if (pid < 0 || pid == static_cast<long>(::getpid())) continue;  // not ours, or a write in progress here
+    std::error_code type_ec;
+    if (!it->is_regular_file(type_ec) || ProcessMayExist(pid)) continue;
+    std::error_code remove_ec;
+    if (fs::remove(it->path(), remove_ec)) ++removed;
+  }
+  return removed;
+}
 
 void WriteAtomically(const fs::path& path, const std::function<void(const fs::path& temporary)>& write) {
   Require(!path.empty(), "write: empty output path");
@@ -45,6 +109,7 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
     throw Error(path.string() + ": cannot write, folder " + folder.string() + " does not exist");
   if (fs::is_directory(path, ec)) throw Error(path.string() + ": cannot write, it is a directory");
 
+  RemoveStaleTemporariesOnce(folder);
   const fs::path temporary = TemporaryPathFor(path);
   try {
     write(temporary);
