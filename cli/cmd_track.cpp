@@ -7,6 +7,7 @@
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
 #include <voxfuse/core/raycast.hpp>
+#include <voxfuse/fusion/bounded_map.hpp>
 #include <voxfuse/io/depth_log.hpp>
 #include <voxfuse/io/image_io.hpp>
 #include <voxfuse/io/kitti.hpp>
@@ -18,6 +19,7 @@
 #include <voxfuse/registration/trajectory_eval.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -25,10 +27,11 @@
 namespace voxfuse::cli {
 namespace {
 
-/// Where the preview is rendered from: the middle tracked pose, backed off 0.5 m along its view (depth logs),
-/// or above the middle pose looking down (lidar).
-Pose PreviewPose(const std::vector<Pose>& poses, bool lidar) {
-  const Pose mid = poses[poses.size() / 2];
+/// Where the preview is rendered from: the middle tracked pose (the last one for a bounded map, which holds only
+/// the surroundings of the last pose), backed off 0.5 m along its view (depth logs), or above it looking down
+/// (lidar).
+Pose PreviewPose(const std::vector<Pose>& poses, bool lidar, bool bounded) {
+  const Pose mid = bounded ? poses.back() : poses[poses.size() / 2];
   if (!lidar) {
     Pose T = mid;
     T.translation() -= 0.5 * mid.linear().col(2);
@@ -41,7 +44,7 @@ Pose PreviewPose(const std::vector<Pose>& poses, bool lidar) {
 int Run(const std::vector<std::string>& raw) {
   Args args(
       "voxfuse track (--depth-log DIR | --tum DIR | --kitti DIR) --voxel M --trunc M --out DIR [--frames N]\n"
-      "              [--stride N] [--max-depth M] [--threads N] [--json]",
+      "              [--stride N] [--max-depth M] [--keep-radius M] [--threads N] [--json]",
       {{"depth-log", "7-Scenes-layout depth log folder (frames/frame-NNNNNN.depth.png + pose.txt)", true, false, ""},
        {"tum", "TUM RGB-D folder (depth.txt, groundtruth.txt)", true, false, ""},
        {"kitti", "KITTI-layout lidar log (velodyne/*.bin, optional poses.txt)", true, false, ""},
@@ -52,6 +55,8 @@ int Run(const std::vector<std::string>& raw) {
        {"stride", "depth logs: use every n-th pixel in u and v for registration", true, false, "4"},
        {"max-depth", "depth logs: ignore depth beyond this [m]", true, false, "5"},
        {"scan-voxel", "lidar: voxel-downsample scans for registration [m]", true, false, "0.2"},
+       {"keep-radius", "bounded map: after each fused frame, forget the map beyond this distance of the sensor [m] "
+                       "(0 = keep all)", true, false, "0"},
        {"threads", "threads (0 = all cores)", true, false, "0"},
        {"json", "print the summary as one JSON object", false, false, ""}},
       raw);
@@ -61,7 +66,10 @@ int Run(const std::vector<std::string>& raw) {
                  "(identity if the log has none). Frames that fail (too few points on the map or mean |sdf| above a\n"
                  "half the truncation) are reported lost and not fused. Writes trajectory.txt (TUM format,\n"
                  "time = the log's timestamp or frame index), map.vdb, mesh.ply, preview.png. With ground truth,\n"
-                 "also reports the ATE RMSE (after rigid alignment).\n\n"
+                 "also reports the ATE RMSE (after rigid alignment).\n"
+                 "With --keep-radius M the map stays bounded for long runs: after each fused frame, the 8^3-voxel\n"
+                 "leaves lying entirely farther than M from the sensor are deleted (EvictBeyondRadius), so map.vdb,\n"
+                 "mesh.ply and preview.png show the surroundings of the last pose only.\n\n"
               << args.HelpText();
     return 0;
   }
@@ -71,6 +79,9 @@ int Run(const std::vector<std::string>& raw) {
   if (trunc < voxel) throw UsageError("--trunc must be at least --voxel");
   const long frames_limit = args.GetInt("frames"), stride = args.GetInt("stride"), threads = args.GetInt("threads");
   if (frames_limit < 0 || stride < 1) throw UsageError("--frames >= 0, --stride >= 1");
+  const double keep_radius = args.GetDouble("keep-radius");
+  if (!std::isfinite(keep_radius) || keep_radius < 0)
+    throw UsageError("--keep-radius must be a finite distance >= 0 [m] (0 = keep the whole map)");
   const std::filesystem::path out = args.Get("out");
   PrepareOutputDir(out);
 
@@ -113,12 +124,16 @@ int Run(const std::vector<std::string>& raw) {
   FrameToModelTracker tracker(volume, tc, ground_truth.front().value_or(Pose::Identity()));
   io::Trajectory trajectory;
   std::vector<Pose> est_with_gt, gt;
-  size_t tracked = 0, lost = 0;
+  size_t tracked = 0, lost = 0, evicted_leaves = 0;
+  BoundedMapConfig bounded;
+  bounded.radius_m = keep_radius;
   ProgressBar progress("tracking", count);
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < count; ++i) {
     const TrackingFrameResult r = lidar ? tracker.AddScan(io::ReadPointCloud(kitti_log->scan_paths[i]))
                                         : tracker.AddDepthFrame(io::LoadDepthFrame(*depth_log, i), depth_log->camera);
+    if (keep_radius > 0 && r.integrated)
+      evicted_leaves += EvictBeyondRadius(volume, r.T_world_sensor.translation(), bounded).leaves_evicted;
     if (!r.tracked) {
       ++lost;
     } else {
@@ -143,7 +158,7 @@ int Run(const std::vector<std::string>& raw) {
     RaycastConfig rc;
     rc.max_depth_m = lidar ? 80.0 : 8.0;
     rc.num_threads = static_cast<int>(threads);
-    io::WritePng(out / "preview.png", ShadeNormals(Raycast(volume, camera, PreviewPose(trajectory.poses, lidar), rc)));
+    io::WritePng(out / "preview.png", ShadeNormals(Raycast(volume, camera, PreviewPose(trajectory.poses, lidar, keep_radius > 0), rc)));
   }
   std::optional<TrajectoryErrors> errors;
   if (est_with_gt.size() >= 3) errors = EvaluateTrajectory(est_with_gt, gt);
@@ -157,7 +172,10 @@ int Run(const std::vector<std::string>& raw) {
         .Add("seconds", seconds)
         .Add("voxel_size_m", voxel)
         .Add("truncation_m", trunc)
-        .Add("active_voxels", volume.ActiveVoxelCount());
+        .Add("active_voxels", volume.ActiveVoxelCount())
+        .Add("map_bytes", volume.MemoryBytes())
+        .Add("keep_radius_m", keep_radius)
+        .Add("evicted_leaves", evicted_leaves);
     if (errors) {
       json.Add("ate_rmse_m", errors->ate_rmse_m)
           .Add("rpe_trans_rmse_m", errors->rpe_trans_rmse_m)
@@ -171,6 +189,9 @@ int Run(const std::vector<std::string>& raw) {
     if (errors)
       std::cout << "  ATE RMSE vs ground truth: " << errors->ate_rmse_m * 100 << " cm; RPE "
                 << errors->rpe_trans_rmse_m * 100 << " cm, " << errors->rpe_rot_rmse_deg << " deg per frame\n";
+    if (keep_radius > 0)
+      std::cout << "  bounded map: kept within " << keep_radius << " m of the sensor, " << evicted_leaves
+                << " leaves evicted, " << volume.MemoryBytes() / 1024 << " KiB left\n";
     std::cout << "  wrote trajectory.txt, map.vdb, mesh.ply, preview.png in " << out.string() << "\n";
   }
   return 0;
