@@ -28,3 +28,6 @@ else()
 endif()
 find_package(OpenMP REQUIRED)
 voxfuse_add_executable(mesh_accuracy SOURCES mesh_accuracy.cpp DEPS voxfuse::io OpenMP::OpenMP_CXX)
+# bounded_run: 10,000 simulated lidar frames along a long path with a bounded map (EvictBeyondRadius); memory at
+# checkpoints (RESULTS.md, "Bounded map").
+voxfuse_add_executable(bounded_run SOURCES bounded_run.cpp DEPS voxfuse::fusion voxfuse::sim)
