@@ -46,6 +46,8 @@ failed=()
 run_one() {
   local target=$1 name=${1#fuzz_}
   local corpus=$build/fuzz/corpus/$name seeds=$build/fuzz/seeds/$name
+  # A fresh seed folder: it holds symlinks to the real data, which a copy onto the same name would write through.
+  rm -rf "$seeds"
   mkdir -p "$corpus" "$seeds"
   cp -f fuzz/corpus/"$name"/* "$seeds"/ 2>/dev/null || true
   for f in $(real_seeds "$name"); do
