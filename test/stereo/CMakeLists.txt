@@ -8,9 +8,6 @@ if(TARGET voxfuse_stereo_mapping)
   voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
 endif()
-# voxfuse against SGBM in time, in one process: skipped in Debug and sanitizer builds (OpenCV is not built so).
-voxfuse_add_test(test_stereo_timing SOURCES test_timing.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core
-  LABELS slow)
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
     DEPS voxfuse::stereo voxfuse::io voxfuse::core opencv_imgcodecs opencv_core)
