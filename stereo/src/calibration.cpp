@@ -5,6 +5,7 @@
 #include <opencv2/core/persistence.hpp>
 
 #include <cmath>
+#include <exception>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -46,7 +47,8 @@ CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
   cv::FileStorage storage;
   try {
     storage.open(sensor_yaml.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets standard exceptions through (std::length_error on a corrupt scalar, fuzz_euroc_calib).
     Fail(sensor_yaml, std::string("not a readable YAML file (") + e.what() + ")");
   }
   if (!storage.isOpened()) Fail(sensor_yaml, "not a readable YAML file");

@@ -12,6 +12,7 @@ voxfuse_add_test(test_laz SOURCES test_laz.cpp DEPS voxfuse::io voxfuse::core)
 # The structural checks and CRC seal of .vdb files (private io header), and the fuzzers' regression inputs.
 voxfuse_add_test(test_vdb_check SOURCES test_vdb_check.cpp DEPS voxfuse::io voxfuse::core)
 target_include_directories(test_vdb_check PRIVATE ${PROJECT_SOURCE_DIR}/io/src)
-voxfuse_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.cpp DEPS voxfuse::io voxfuse::core)
+# Also the stereo module's calibration readers (fuzz_euroc_calib, fuzz_kitti_calib).
+voxfuse_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.cpp DEPS voxfuse::stereo voxfuse::io voxfuse::core)
 target_compile_definitions(test_fuzz_regressions PRIVATE
   VOXFUSE_FUZZ_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions")
