@@ -105,7 +105,7 @@ Outcome Run(const std::vector<std::string>& args) {
 
 // Valid inputs for every command, made once by the CLI itself.
 struct Inputs {
-  fs::path dir, depth_log, kitti_log, map, mesh, las, ply, pcd, tum_gt, tum_est, imu;
+  fs::path dir, depth_log, kitti_log, map, mesh, las, ply, pcd, tum_gt, tum_est, imu, image;
 };
 
 const Inputs& ValidInputs() {
@@ -125,6 +125,8 @@ const Inputs& ValidInputs() {
     in.mesh = in.dir / "mesh.ply";
     fs::copy_file(fused / "map.vdb", in.map);
     fs::copy_file(fused / "mesh.ply", in.mesh);
+    in.image = in.dir / "image.png";  // an 8-bit RGB PNG: both images of a (trivially rectified) pair
+    fs::copy_file(fused / "preview.png", in.image);
     const auto scan = in.kitti_log / "velodyne" / "000000.bin";
     for (const char* ext : {".las", ".ply", ".pcd"})
       EXPECT_EQ(Run({"convert", "--in", scan.string(), "--out", (in.dir / (std::string("cloud") + ext)).string()})
@@ -189,6 +191,9 @@ std::vector<Command> Commands(const Inputs& in) {
        {"imu-outliers", "--train", "{IN}", "--test", in.imu.string(), "--method", "gmm", "--window", "100", "--out",
         "{OUT}"},
        ".csv", in.imu, ""},
+      {"disparity",
+       {"disparity", "--left", "{IN}", "--right", in.image.string(), "--max-disparity", "16", "--out", "{OUT}/d.png"},
+       ".png", in.image, ""},
   };
 }
 
@@ -205,6 +210,12 @@ struct Case {
 
 bool IsDir(const Command& c) { return c.kind.rfind("dir:", 0) == 0; }
 bool IsText(const Command& c) { return c.kind == ".txt" || c.kind == ".csv"; }
+// Commands whose --out names a file, not a folder: the file name they write under {OUT}.
+std::string OutFileName(const Command& c) {
+  if (c.name == "convert") return "out.ply";
+  if (c.name == "disparity") return "d.png";
+  return "";
+}
 
 // The file of a log folder that the file-level cases damage: a depth PNG, or a lidar scan.
 fs::path LogFile(const Command& c, const fs::path& dir) {
@@ -284,15 +295,17 @@ std::vector<Case> Cases(const Inputs& in) {
   cases.push_back({"wrong format",
                    [&in](const Command& c, const fs::path& at) {
                      const fs::path file = CopyValid(c, at);
-                     // Another format's bytes under this one's name: a PNG for clouds and maps, a PCD otherwise.
-                     const bool png_like = c.kind == "dir:depth";
+                     // Another format's bytes under this one's name: a PCD for depth logs and images, a PNG
+                     // otherwise.
+                     const bool png_like = c.kind == "dir:depth" || c.kind == ".png";
                      Put(file, Slurp(png_like ? in.pcd : in.depth_log / "frames" / "frame-000000.depth.png"));
                      return true;
                    },
                    [](const Command& c) { return c.kind == "dir:kitti" ? Expect::kEither : Expect::kRefused; }});
   cases.push_back({"NaN values",
                    [](const Command& c, const fs::path& at) {
-                     if (c.kind == ".las" || c.kind == ".vdb") return false;  // integer records / sealed maps
+                     // Integer records, sealed maps, 8-bit pixels: no value can be NaN.
+                     if (c.kind == ".las" || c.kind == ".vdb" || c.kind == ".png") return false;
                      if (c.kind == "dir:depth") {
                        CopyValid(c, at);
                        for (const auto& e : fs::directory_iterator(at / "frames"))
@@ -325,7 +338,7 @@ std::vector<Case> Cases(const Inputs& in) {
                    refused});
   cases.push_back({"header claims 10^12",
                    [&in](const Command& c, const fs::path& at) {
-                     if (c.kind == "dir:depth") {
+                     if (c.kind == "dir:depth" || c.kind == ".png") {
                        const fs::path file = CopyValid(c, at);
                        Put(file, PngClaiming(1000000, 1000000, Slurp(file)));
                        return true;
@@ -468,6 +481,7 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
       {"--cell 0", "--cell", "0"},           {"--cell 1e-6", "--cell", "1e-6"},
       {"--cell 1e-3 (raster 10^10)", "--cell", "1e-3"},
       {"--trunc < voxel", "--trunc", "0.01"}, {"--threads 100000", "--threads", "100000"},
+      {"--max-disparity 0", "--max-disparity", "0"}, {"--max-disparity 10^6", "--max-disparity", "1000000"},
       {"unknown flag", "--no-such-flag", ""}, {"--out is a file", "--out", "{FILE}"}};
   for (const auto& p : params) {
     rows.push_back(p.name);
@@ -493,8 +507,8 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
         std::string a = Substitute(command.args[i], command.valid, out);
         if (command.args[i] == p.flag && i + 1 < command.args.size() && !p.value.empty()) {
           args.push_back(a);
-          args.push_back(p.value == "{FILE}" ? file.string() + (command.name == "convert" ? "/out.ply" : "")
-                                             : p.value);
+          const std::string out_file = OutFileName(command);
+          args.push_back(p.value == "{FILE}" ? file.string() + (out_file.empty() ? "" : "/" + out_file) : p.value);
           ++i;
           replaced = true;
           continue;
@@ -506,7 +520,7 @@ TEST(CliBadInput, EveryCommandRefusesEveryBadInputCleanly) {
         if (!p.value.empty()) args.push_back(p.value);
       }
       // An --out that is a file may be named by its path instead of the flag.
-      const std::string names = p.flag == "--out" && command.name == "convert" ? file.string() : p.flag;
+      const std::string names = p.flag == "--out" && !OutFileName(command).empty() ? file.string() : p.flag;
       // A 1e9 m voxel or 1 mm cells may also be a valid (if useless) run when the result stays within the
       // limits (a DEM of a small map); everything else must be refused.
       const Expect expect = (p.value == "1e9" || p.value == "1e-3") ? Expect::kEither : Expect::kRefused;
