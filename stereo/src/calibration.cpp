@@ -53,6 +53,8 @@ CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
   }
   if (!storage.isOpened()) Fail(sensor_yaml, "not a readable YAML file");
   const cv::FileNode root = storage.root();
+  // OpenCV asserts (throws) when a key is looked up in a node that is not a map (a top-level list or scalar).
+  if (!root.isMap()) Fail(sensor_yaml, "not a YAML map of calibration keys");
 
   const std::string model = Text(root["camera_model"], sensor_yaml, "camera_model");
   if (model != "pinhole") Fail(sensor_yaml, "key 'camera_model' is '" + model + "', only 'pinhole' is supported");
