@@ -1,15 +1,22 @@
-# libFuzzer targets, one per reader (fuzz_<name>.cpp), built by scripts/fuzz.sh in build-fuzz/ (clang with
-# -fsanitize=fuzzer-no-link on every library, so coverage reaches the readers). Seeds: corpus/<name>/.
-# scripts/fuzz.sh builds and runs them.
-if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT VOXFUSE_SANITIZE MATCHES "fuzzer")
-  message(FATAL_ERROR "VOXFUSE_BUILD_FUZZERS needs clang and VOXFUSE_SANITIZE with fuzzer-no-link "
+# libFuzzer targets, one per reader (fuzz_<name>.cpp), built by scripts/fuzz.sh in build-fuzz/ (clang, ASan + UBSan).
+# The targets and the libraries they link (core, io, stereo) get libFuzzer's coverage (-fsanitize=fuzzer-no-link), so
+# it reaches the readers; other modules in the same tree (a test build, say) stay plain ASan + UBSan.
+# Seeds: corpus/<name>/.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT VOXFUSE_SANITIZE MATCHES "address")
+  message(FATAL_ERROR "VOXFUSE_BUILD_FUZZERS needs clang and VOXFUSE_SANITIZE with address "
                       "(scripts/fuzz.sh configures it)")
 endif()
+foreach(library voxfuse_core voxfuse_io voxfuse_stereo)
+  if(TARGET ${library})
+    target_compile_options(${library} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endforeach()
 file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 set(voxfuse_fuzz_targets "")
 foreach(source ${fuzz_sources})
   get_filename_component(name ${source} NAME_WE)
   voxfuse_add_executable(${name} SOURCES ${source} DEPS voxfuse::io)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   list(APPEND voxfuse_fuzz_targets ${name})
 endforeach()
