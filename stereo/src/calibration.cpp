@@ -5,6 +5,7 @@
 #include <opencv2/core/persistence.hpp>
 
 #include <cmath>
+#include <exception>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -46,11 +47,14 @@ CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
   cv::FileStorage storage;
   try {
     storage.open(sensor_yaml.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets standard exceptions through (std::length_error on a corrupt scalar, fuzz_euroc_calib).
     Fail(sensor_yaml, std::string("not a readable YAML file (") + e.what() + ")");
   }
   if (!storage.isOpened()) Fail(sensor_yaml, "not a readable YAML file");
   const cv::FileNode root = storage.root();
+  // OpenCV asserts (throws) when a key is looked up in a node that is not a map (a top-level list or scalar).
+  if (!root.isMap()) Fail(sensor_yaml, "not a YAML map of calibration keys");
 
   const std::string model = Text(root["camera_model"], sensor_yaml, "camera_model");
   if (model != "pinhole") Fail(sensor_yaml, "key 'camera_model' is '" + model + "', only 'pinhole' is supported");
