@@ -12,6 +12,8 @@ set(_voxfuse_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
 set(BUILD_SHARED_LIBS ${_voxfuse_shared_libs})  # FindOpenVDB.cmake sets it ON (for Boost) in our scope
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
+# YAML files (EuRoC calibration, pipeline files).
+find_package(yaml-cpp REQUIRED)
 
 # PCL (test oracle and benchmark peer only) pulls in Debian's VTK, whose exported targets name MPI::MPI_C:
 # find MPI (it needs the C language) here, at the top level, so find_package(PCL) works in any subdirectory.

@@ -2,7 +2,7 @@
 
 #include "cv_util.hpp"
 
-#include <opencv2/core/persistence.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <exception>
@@ -19,43 +19,37 @@ using detail::Fail;
 namespace {
 
 // One key of a sensor.yaml as a list of `count` numbers (a YAML flow sequence).
-std::vector<double> Numbers(const cv::FileNode& node, const fs::path& file, const std::string& key, size_t count) {
-  if (node.empty() || node.isNone()) Fail(file, "missing key '" + key + "'");
-  if (!node.isSeq()) Fail(file, "key '" + key + "' must be a list of " + std::to_string(count) + " numbers");
+std::vector<double> Numbers(const YAML::Node& node, const fs::path& file, const std::string& key, size_t count) {
+  if (!node.IsDefined() || node.IsNull()) Fail(file, "missing key '" + key + "'");
+  if (!node.IsSequence()) Fail(file, "key '" + key + "' must be a list of " + std::to_string(count) + " numbers");
   if (node.size() != count)
     Fail(file, "key '" + key + "' has " + std::to_string(node.size()) + " values, expected " + std::to_string(count));
   std::vector<double> values;
   for (const auto& item : node) {
-    if (!item.isReal() && !item.isInt()) Fail(file, "key '" + key + "' holds a value that is not a number");
-    values.push_back(static_cast<double>(item));
-    if (!std::isfinite(values.back())) Fail(file, "key '" + key + "' holds a non-finite number");
+    double value = 0;
+    if (!item.IsScalar() || !YAML::convert<double>::decode(item, value))
+      Fail(file, "key '" + key + "' holds a value that is not a number");
+    if (!std::isfinite(value)) Fail(file, "key '" + key + "' holds a non-finite number");
+    values.push_back(value);
   }
   return values;
 }
 
-std::string Text(const cv::FileNode& node, const fs::path& file, const std::string& key) {
-  if (node.empty() || node.isNone()) Fail(file, "missing key '" + key + "'");
-  if (!node.isString()) Fail(file, "key '" + key + "' must be text");
-  return static_cast<std::string>(node);
+std::string Text(const YAML::Node& node, const fs::path& file, const std::string& key) {
+  if (!node.IsDefined() || node.IsNull()) Fail(file, "missing key '" + key + "'");
+  if (!node.IsScalar()) Fail(file, "key '" + key + "' must be text");
+  return node.Scalar();
 }
 
-}  // namespace
+int WholeNumber(const YAML::Node& node, const fs::path& file, const std::string& key) {
+  int value = 0;
+  if (!node.IsDefined() || !node.IsScalar() || !YAML::convert<int>::decode(node, value))
+    Fail(file, "missing or non-integer key '" + key + "'");
+  return value;
+}
 
-CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
-  std::error_code ec;
-  if (!fs::is_regular_file(sensor_yaml, ec)) Fail(sensor_yaml, "no such calibration file");
-  cv::FileStorage storage;
-  try {
-    storage.open(sensor_yaml.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-  } catch (const std::exception& e) {
-    // OpenCV's parser also lets standard exceptions through (std::length_error on a corrupt scalar, fuzz_euroc_calib).
-    Fail(sensor_yaml, std::string("not a readable YAML file (") + e.what() + ")");
-  }
-  if (!storage.isOpened()) Fail(sensor_yaml, "not a readable YAML file");
-  const cv::FileNode root = storage.root();
-  // OpenCV asserts (throws) when a key is looked up in a node that is not a map (a top-level list or scalar).
-  if (!root.isMap()) Fail(sensor_yaml, "not a YAML map of calibration keys");
-
+CameraCalibration ParseEurocCamera(const YAML::Node& root, const fs::path& sensor_yaml) {
+  if (!root.IsMap()) Fail(sensor_yaml, "not a YAML map of calibration keys");
   const std::string model = Text(root["camera_model"], sensor_yaml, "camera_model");
   if (model != "pinhole") Fail(sensor_yaml, "key 'camera_model' is '" + model + "', only 'pinhole' is supported");
   const std::string distortion = Text(root["distortion_model"], sensor_yaml, "distortion_model");
@@ -78,9 +72,9 @@ CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
   const auto d = Numbers(root["distortion_coefficients"], sensor_yaml, "distortion_coefficients", 4);
   for (int i = 0; i < 4; ++i) camera.distortion[static_cast<size_t>(i)] = d[static_cast<size_t>(i)];
 
-  const cv::FileNode t = root["T_BS"];
-  if (t.empty() || t.isNone() || !t.isMap()) Fail(sensor_yaml, "missing key 'T_BS' (a map with rows, cols, data)");
-  if (static_cast<int>(t["rows"]) != 4 || static_cast<int>(t["cols"]) != 4)
+  const YAML::Node t = root["T_BS"];
+  if (!t.IsDefined() || !t.IsMap()) Fail(sensor_yaml, "missing key 'T_BS' (a map with rows, cols, data)");
+  if (WholeNumber(t["rows"], sensor_yaml, "T_BS.rows") != 4 || WholeNumber(t["cols"], sensor_yaml, "T_BS.cols") != 4)
     Fail(sensor_yaml, "key 'T_BS' must have rows: 4 and cols: 4");
   const auto m = Numbers(t["data"], sensor_yaml, "T_BS.data", 16);
   Eigen::Matrix4d matrix;
@@ -97,6 +91,22 @@ CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
   camera.T_body_camera.linear() = svd.matrixU() * svd.matrixV().transpose();
   camera.T_body_camera.translation() = matrix.topRightCorner<3, 1>();
   return camera;
+}
+
+}  // namespace
+
+// yaml-cpp, not OpenCV's FileStorage: FileStorage loops forever on some malformed directives (fuzz_euroc_calib,
+// test/io/fuzz_regressions/euroc_calib/), and yaml-cpp bounds its nesting depth. It also reads pipeline files.
+CameraCalibration ReadEurocCamera(const fs::path& sensor_yaml) {
+  std::error_code ec;
+  if (!fs::is_regular_file(sensor_yaml, ec)) Fail(sensor_yaml, "no such calibration file");
+  std::ifstream in(sensor_yaml, std::ios::binary);
+  if (!in) Fail(sensor_yaml, "cannot open the calibration file");
+  try {
+    return ParseEurocCamera(YAML::Load(in), sensor_yaml);
+  } catch (const YAML::Exception& e) {
+    Fail(sensor_yaml, std::string("not a readable YAML file (") + e.what() + ")");
+  }
 }
 
 StereoCalibration ReadEurocStereo(const fs::path& mav0_dir) {
