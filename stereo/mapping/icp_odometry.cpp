@@ -1,5 +1,7 @@
 #include <voxfuse/stereo/icp_odometry.hpp>
 
+#include "odometry_checks.hpp"
+
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/registration/cloud_prep.hpp>
 #include <voxfuse/registration/tracking.hpp>
@@ -8,22 +10,12 @@
 
 namespace voxfuse::stereo {
 
-namespace {
-double Since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using detail::Since;
 
 IcpOdometry::IcpOdometry(const RectifiedStereo& stereo, const IcpOdometryConfig& config)
     : stereo_(stereo), config_(config) {
-  Require(stereo.baseline > 0 && stereo.camera.fx > 0 && stereo.camera.width > 0 && stereo.camera.height > 0,
-          "IcpOdometry: invalid rectified camera (size, focal length and baseline must be positive)");
-  Require(config.voxel_size_m > 0 && config.truncation_m >= config.voxel_size_m,
-          "IcpOdometry: need voxel_size_m > 0 and truncation_m >= voxel_size_m");
-  Require(config.pixel_stride >= 1, "IcpOdometry: pixel_stride must be >= 1");
-  Require(config.max_registration_depth_m > 0, "IcpOdometry: max_registration_depth_m must be positive");
-  Require(config.min_used_fraction >= 0 && config.min_used_fraction <= 1,
-          "IcpOdometry: min_used_fraction must be in [0, 1]");
+  detail::RequireOdometrySettings("IcpOdometry", stereo, config.voxel_size_m, config.truncation_m, config.pixel_stride,
+                                  config.max_registration_depth_m, config.min_used_fraction);
   config_.disparity.num_threads = config.num_threads;
   config_.fusion.num_threads = config.num_threads;
   config_.icp.num_threads = config.num_threads;
@@ -33,9 +25,7 @@ IcpOdometry::IcpOdometry(const RectifiedStereo& stereo, const IcpOdometryConfig&
 IcpOdometry::~IcpOdometry() = default;
 
 IcpOdometryFrame IcpOdometry::AddFrame(const GreyImage& left, const GreyImage& right) {
-  Require(left.width == stereo_.camera.width && left.height == stereo_.camera.height,
-          "IcpOdometry: left image is " + std::to_string(left.width) + "x" + std::to_string(left.height) +
-              ", the camera " + std::to_string(stereo_.camera.width) + "x" + std::to_string(stereo_.camera.height));
+  detail::RequireFrameSize("IcpOdometry", stereo_, left);
   IcpOdometryFrame frame;
   frame.index = frames_;
   auto t0 = std::chrono::steady_clock::now();

@@ -1,5 +1,7 @@
 #include <voxfuse/stereo/sdf_odometry.hpp>
 
+#include "odometry_checks.hpp"
+
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/registration/tracking.hpp>
 
@@ -8,22 +10,12 @@
 
 namespace voxfuse::stereo {
 
-namespace {
-double Since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using detail::Since;
 
 SdfOdometry::SdfOdometry(const RectifiedStereo& stereo, const SdfOdometryConfig& config)
     : stereo_(stereo), config_(config) {
-  Require(stereo.baseline > 0 && stereo.camera.fx > 0 && stereo.camera.width > 0 && stereo.camera.height > 0,
-          "SdfOdometry: invalid rectified camera (size, focal length and baseline must be positive)");
-  Require(config.voxel_size_m > 0 && config.truncation_m >= config.voxel_size_m,
-          "SdfOdometry: need voxel_size_m > 0 and truncation_m >= voxel_size_m");
-  Require(config.pixel_stride >= 1, "SdfOdometry: pixel_stride must be >= 1");
-  Require(config.max_registration_depth_m > 0, "SdfOdometry: max_registration_depth_m must be positive");
-  Require(config.min_used_fraction >= 0 && config.min_used_fraction <= 1,
-          "SdfOdometry: min_used_fraction must be in [0, 1]");
+  detail::RequireOdometrySettings("SdfOdometry", stereo, config.voxel_size_m, config.truncation_m, config.pixel_stride,
+                                  config.max_registration_depth_m, config.min_used_fraction);
   config_.disparity.num_threads = config.num_threads;
   config_.fusion.num_threads = config.num_threads;
   config_.registration.num_threads = config.num_threads;
@@ -36,9 +28,7 @@ SdfOdometry::SdfOdometry(const RectifiedStereo& stereo, const SdfOdometryConfig&
 SdfOdometry::~SdfOdometry() = default;
 
 SdfOdometryFrame SdfOdometry::AddFrame(const GreyImage& left, const GreyImage& right) {
-  Require(left.width == stereo_.camera.width && left.height == stereo_.camera.height,
-          "SdfOdometry: left image is " + std::to_string(left.width) + "x" + std::to_string(left.height) +
-              ", the camera " + std::to_string(stereo_.camera.width) + "x" + std::to_string(stereo_.camera.height));
+  detail::RequireFrameSize("SdfOdometry", stereo_, left);
   SdfOdometryFrame frame;
   frame.index = frames_;
   auto t0 = std::chrono::steady_clock::now();
