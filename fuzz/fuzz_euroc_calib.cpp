@@ -1,4 +1,4 @@
-// Fuzz target: EuRoC camera calibration (sensor.yaml, read with OpenCV's FileStorage).
+// Fuzz target: EuRoC camera calibration (sensor.yaml, read with yaml-cpp).
 #include "fuzz_input.hpp"
 
 #include <voxfuse/stereo/calibration.hpp>

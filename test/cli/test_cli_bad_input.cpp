@@ -105,7 +105,7 @@ Outcome Run(const std::vector<std::string>& args) {
 
 // Valid inputs for every command, made once by the CLI itself.
 struct Inputs {
-  fs::path dir, depth_log, kitti_log, map, mesh, las, ply, pcd, tum_gt, tum_est, imu, image;
+  fs::path dir, depth_log, kitti_log, map, mesh, las, ply, pcd, tum_gt, tum_est, imu, image, stereo_clip;
 };
 
 const Inputs& ValidInputs() {
@@ -127,6 +127,14 @@ const Inputs& ValidInputs() {
     fs::copy_file(fused / "mesh.ply", in.mesh);
     in.image = in.dir / "image.png";  // an 8-bit RGB PNG: both images of a (trivially rectified) pair
     fs::copy_file(fused / "preview.png", in.image);
+    // A two-frame KITTI-layout stereo clip (left/, right/, calib.txt of rectified cameras, times.txt).
+    in.stereo_clip = in.dir / "stereo_clip";
+    for (const char* side : {"left", "right"}) {
+      fs::create_directories(in.stereo_clip / side);
+      for (const char* frame : {"000000.png", "000001.png"}) fs::copy_file(in.image, in.stereo_clip / side / frame);
+    }
+    Put(in.stereo_clip / "calib.txt", "P0: 300 0 80 0 0 300 60 0 0 0 1 0\nP1: 300 0 80 -150 0 300 60 0 0 0 1 0\n");
+    Put(in.stereo_clip / "times.txt", "0.0\n0.1\n");
     const auto scan = in.kitti_log / "velodyne" / "000000.bin";
     for (const char* ext : {".las", ".ply", ".pcd"})
       EXPECT_EQ(Run({"convert", "--in", scan.string(), "--out", (in.dir / (std::string("cloud") + ext)).string()})
@@ -164,7 +172,7 @@ const Inputs& ValidInputs() {
 struct Command {
   std::string name;
   std::vector<std::string> args;
-  std::string kind;  ///< "dir:depth", "dir:kitti", or a file extension
+  std::string kind;  ///< "dir:depth", "dir:kitti", "dir:stereo" (a KITTI stereo clip), or a file extension
   fs::path valid;
   std::string kept;  ///< file name of an existing map in {OUT}, e.g. "map.vdb"
 };
@@ -194,6 +202,9 @@ std::vector<Command> Commands(const Inputs& in) {
       {"disparity",
        {"disparity", "--left", "{IN}", "--right", in.image.string(), "--max-disparity", "16", "--out", "{OUT}/d.png"},
        ".png", in.image, ""},
+      {"stereo",
+       {"stereo", "--kitti", "{IN}", "--voxel", "0.1", "--max-disparity", "16", "--out", "{OUT}"}, "dir:stereo",
+       in.stereo_clip, "map.vdb"},
   };
 }
 
@@ -219,6 +230,7 @@ std::string OutFileName(const Command& c) {
 
 // The file of a log folder that the file-level cases damage: a depth PNG, or a lidar scan.
 fs::path LogFile(const Command& c, const fs::path& dir) {
+  if (c.kind == "dir:stereo") return dir / "left" / "000000.png";
   return c.kind == "dir:depth" ? dir / "frames" / "frame-000000.depth.png" : dir / "velodyne" / "000000.bin";
 }
 
@@ -297,7 +309,7 @@ std::vector<Case> Cases(const Inputs& in) {
                      const fs::path file = CopyValid(c, at);
                      // Another format's bytes under this one's name: a PCD for depth logs and images, a PNG
                      // otherwise.
-                     const bool png_like = c.kind == "dir:depth" || c.kind == ".png";
+                     const bool png_like = c.kind == "dir:depth" || c.kind == ".png" || c.kind == "dir:stereo";
                      Put(file, Slurp(png_like ? in.pcd : in.depth_log / "frames" / "frame-000000.depth.png"));
                      return true;
                    },
@@ -316,6 +328,11 @@ std::vector<Case> Cases(const Inputs& in) {
                      if (c.kind == "dir:kitti") {
                        CopyValid(c, at);
                        Put(at / "poses.txt", "nan 0 0 0 0 1 0 0 0 0 1 0\nnan 0 0 0 0 1 0 0 0 0 1 0\n");
+                       return true;
+                     }
+                     if (c.kind == "dir:stereo") {
+                       CopyValid(c, at);
+                       Put(at / "calib.txt", "P0: nan 0 80 0 0 300 60 0 0 0 1 0\nP1: 300 0 80 -150 0 300 60 0 0 0 1 0\n");
                        return true;
                      }
                      if (IsText(c)) {
@@ -338,7 +355,7 @@ std::vector<Case> Cases(const Inputs& in) {
                    refused});
   cases.push_back({"header claims 10^12",
                    [&in](const Command& c, const fs::path& at) {
-                     if (c.kind == "dir:depth" || c.kind == ".png") {
+                     if (c.kind == "dir:depth" || c.kind == ".png" || c.kind == "dir:stereo") {
                        const fs::path file = CopyValid(c, at);
                        Put(file, PngClaiming(1000000, 1000000, Slurp(file)));
                        return true;
