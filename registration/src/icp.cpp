@@ -287,8 +287,8 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
   const double final_distance = config.final_correspondence_distance_m;
   std::vector<int> matches(src.size());
   const int threads = ThreadCount(config.num_threads);
-  Pose T = T_init;
-  LinearSystem last;
+  Pose T = T_init, T_previous = T_init;
+  LinearSystem last, previous;  // the systems built at T and at the pose before it
   bool converged = false;
   for (double distance = config.max_correspondence_distance_m;;) {
     RobustKernel kernel = config.kernel;
@@ -323,12 +323,26 @@ RegistrationResult RunIcp(const std::vector<Eigen::Vector3d>& src, const PointCl
         break;
       }
       const Vector6d delta = SolveGaussNewton(last);
-      T = ExpSe3(delta) * T;
+      const Pose T_next = ExpSe3(delta) * T;
       clock.Lap("solve");
-      if (SmallUpdate(delta, relax * config.translation_eps_m, relax * config.rotation_eps_rad)) {
+      const double translation_eps = relax * config.translation_eps_m, rotation_eps = relax * config.rotation_eps_rad;
+      if (SmallUpdate(delta, translation_eps, rotation_eps)) {
+        T = T_next;
         converged = true;
         break;
       }
+      // A 2-cycle: one nearest neighbour flips back and forth, so each step undoes the one before (seen on
+      // voxel-downsampled clouds). It is a fixed point of the correspondences: keep the pose of the two with
+      // the lower mean residual.
+      if (it > 0 && (T_next.translation() - T_previous.translation()).norm() < translation_eps &&
+          Eigen::AngleAxisd(T_next.linear() * T_previous.linear().transpose()).angle() < rotation_eps) {
+        const auto mean = [](const LinearSystem& s) { return s.sum_abs_residual / static_cast<double>(s.points); };
+        if (previous.points >= 6 && mean(previous) < mean(last)) T = T_next, last = previous;
+        converged = true;
+        break;
+      }
+      T_previous = T, previous = last;
+      T = T_next;
     }
     if (distance <= final_distance * (1.0 + 1e-9)) break;
     distance = std::max(final_distance, 0.5 * distance);
