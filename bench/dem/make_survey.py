@@ -11,7 +11,7 @@ evaluated twice: once scaled by size / 40 in length and height (the landscape: s
 below ~0.3) and once at its own scale (the metre-scale detail a 1 m DEM resolves). Its rocks and wall are left
 out: they are single objects of a 40 m plot.
 
-Points: uniform in x, y over each file tile (the density is points / size^2, ~12.5 per m^2 at 50 M over
+Points: uniform in x, y over each file tile (on the records' 1 mm grid, half-open: [edge, edge + tile)) (the density is points / size^2, ~12.5 per m^2 at 50 M over
 2 km x 2 km, an airborne survey's), z = terrain + N(0, noise). Coordinates are UTM-like (easting 500000,
 northing 4000000), so they need float64 as a real survey's do. Each file tile (--file-tile metres square) is one
 LAS 1.2 file, point format 0, 1 mm scale, written by voxfuse.write_las (atomic). Deterministic for a seed.
@@ -29,6 +29,7 @@ import numpy as np
 import voxfuse
 
 EASTING, NORTHING = 500000.0, 4000000.0
+SCALE = 0.001  # LAS coordinate resolution [m]
 SIM_SIZE_M = 40.0  # TerrainSceneConfig.size_m: the plot MakeTerrainScene's parameter ranges are drawn for
 
 
@@ -105,6 +106,7 @@ def main():
     per_file = int(args.points) // (n_side * n_side)
     extra = int(args.points) - per_file * n_side * n_side
     half = 0.5 * args.size
+    tile_mm = round(args.file_tile / SCALE)
     files = []
     start = time.perf_counter()
     for j in range(n_side):
@@ -112,12 +114,14 @@ def main():
             k = j * n_side + i
             n = per_file + (1 if k < extra else 0)
             rng = np.random.default_rng([args.seed, k])
-            x = -half + (i + rng.random(n)) * args.file_tile
-            y = -half + (j + rng.random(n)) * args.file_tile
+            # On the 1 mm grid of the LAS records, in the half-open tile [edge, edge + file_tile) as tiling
+            # tools cut surveys: a point on an edge belongs to one file only.
+            x = -half + i * args.file_tile + rng.integers(0, tile_mm, n) * SCALE
+            y = -half + j * args.file_tile + rng.integers(0, tile_mm, n) * SCALE
             z = terrain.height(x, y) + rng.normal(0.0, args.noise, n)
             pts = np.column_stack([x + EASTING + half, y + NORTHING + half, z])
             name = f"survey_{j:03d}_{i:03d}.las"
-            voxfuse.write_las(os.path.join(out, name), pts, scale=0.001)
+            voxfuse.write_las(os.path.join(out, name), pts, scale=SCALE)
             files.append({"file": name, "tile": [i, j], "points": n})
             print(f"\r{k + 1}/{n_side * n_side} files", end="", flush=True)
     seconds = time.perf_counter() - start

@@ -17,7 +17,8 @@ temporary name and renamed, so a task that Dask retries never leaves a partial f
 index.json and dem.vrt (a mosaic GDAL reads as one raster).
 
 Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
-input should itself be tiled, as surveys are.
+input should itself be tiled, as surveys are. A task reads only the files whose header box meets its tile (padded
+by the header's rounding, not by a cell), so a survey tiled on the DEM's tile grid is read about once.
 
 TSDF (tsdf_tiles): a lidar log (scan files + T_world_sensor poses) fused into tiles of tile_leaves^3 OpenVDB
 leaves. A first pass (one task per scan) finds the tiles each scan's returns reach; then each tile's task fuses,
@@ -38,14 +39,39 @@ import numpy as np
 from . import _voxfuse as _vf
 
 
-def las_bounds(path):
-    """(min xyz, max xyz) from a LAS/LAZ header (public header block bytes 179-226), without reading points."""
+def _las_header_box(path):
+    """(min xyz, max xyz, scale xyz) from a LAS/LAZ public header block (scale at bytes 131-154, bounds at
+    179-226), without reading points."""
     with open(path, "rb") as f:
         head = f.read(227)
     if len(head) < 227 or head[:4] != b"LASF":
         raise _vf.Error(f"{path}: not a LAS/LAZ file (no LASF signature)")
+    scale = np.array(struct.unpack_from("<3d", head, 131))
     max_x, min_x, max_y, min_y, max_z, min_z = struct.unpack_from("<6d", head, 179)
-    return np.array([min_x, min_y, min_z]), np.array([max_x, max_y, max_z])
+    return np.array([min_x, min_y, min_z]), np.array([max_x, max_y, max_z]), scale
+
+
+def las_bounds(path):
+    """(min xyz, max xyz) from a LAS/LAZ header (public header block bytes 179-226), without reading points."""
+    lo, hi, _ = _las_header_box(path)
+    return lo, hi
+
+
+def tile_files(files, boxes, origin, cell_size, tile, tile_cells):
+    """The files whose points can have a cell in `tile` (a, b): header box [lo, hi] meets the tile's half-open
+    extent [x0, x0 + span) widened by a pad. The pad covers a header computed from the unquantised coordinates
+    (at most half a scale unit off) and the float64 rounding of the cell key (a few 1e-16 of the coordinates'
+    size; 1e-12 of it is taken). Less than a scale unit, so a file cut half-open at the tile's edge is not read;
+    a cell's width instead made every interior tile read its 8 neighbours' files too."""
+    a, b = tile
+    span = tile_cells * cell_size
+    x0, y0 = origin[0] + a * span, origin[1] + b * span
+    mine = []
+    for f, (blo, bhi, scale) in zip(files, boxes):
+        pad = 0.5 * max(abs(scale[0]), abs(scale[1])) + 1e-12 * (np.abs(blo[:2]).max() + np.abs(bhi[:2]).max() + span)
+        if blo[0] < x0 + span + pad and bhi[0] >= x0 - pad and blo[1] < y0 + span + pad and bhi[1] >= y0 - pad:
+            mine.append(f)
+    return mine
 
 
 def grid_origin(files, cell_size):
@@ -101,6 +127,7 @@ def _dem_tile(files, origin, cell_size, tile, tile_cells, out_dir, classificatio
     layers = dem.layers()
     raster = dem.raster(epsg)
     return {"tile": [a, b], "geotiff": name + ".tif", "vdb": name + ".vdb", "cells": len(dem),
+            "files_read": len(files),
             "width": int(raster.elevation.shape[1]), "height": int(raster.elevation.shape[0]),
             "top_left_x": raster.top_left_x, "top_left_y": raster.top_left_y,
             "min_elevation": raster.min_elevation, "max_elevation": raster.max_elevation,
@@ -121,21 +148,17 @@ def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None
         raise ValueError("dem_tiles: cell_size must be positive and tile_cells >= 1")
     os.makedirs(out_dir, exist_ok=True)
     origin = grid_origin(files, cell_size) if origin is None else np.asarray(origin, float)
-    bounds = [las_bounds(f) for f in files]
-    lo = np.min([b[0] for b in bounds], axis=0)
-    hi = np.max([b[1] for b in bounds], axis=0)
+    boxes = [_las_header_box(f) for f in files]
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
     span = tile_cells * cell_size
-    # Tiles overlapping the files' extent; a file goes to a tile when its header box, widened by a cell for the
-    # header's rounding, overlaps the tile.
-    a_range = range(math.floor((lo[0] - origin[0]) / span) - 1, math.floor((hi[0] - origin[0]) / span) + 1)
-    b_range = range(math.floor((lo[1] - origin[1]) / span) - 1, math.floor((hi[1] - origin[1]) / span) + 1)
+    # Tiles overlapping the files' extent (one more on each side for the pad); each reads only its files.
+    a_range = range(math.floor((lo[0] - origin[0]) / span) - 1, math.floor((hi[0] - origin[0]) / span) + 2)
+    b_range = range(math.floor((lo[1] - origin[1]) / span) - 1, math.floor((hi[1] - origin[1]) / span) + 2)
     futures = []
     for a in a_range:
         for b in b_range:
-            x0, y0 = origin[0] + a * span - cell_size, origin[1] + b * span - cell_size
-            x1, y1 = x0 + span + 2 * cell_size, y0 + span + 2 * cell_size
-            mine = [f for f, (blo, bhi) in zip(files, bounds)
-                    if blo[0] <= x1 and bhi[0] >= x0 and blo[1] <= y1 and bhi[1] >= y0]
+            mine = tile_files(files, boxes, origin, cell_size, (a, b), tile_cells)
             if mine:
                 futures.append(client.submit(_dem_tile, mine, origin, cell_size, (a, b), tile_cells,
                                              os.path.abspath(out_dir), classification, epsg,

@@ -38,8 +38,8 @@ def client():
             yield cl
 
 
-def reference(files, origin):
-    dem = voxfuse.ElevationMap(CELL, origin)
+def reference(files, origin, cell=CELL):
+    dem = voxfuse.ElevationMap(cell, origin)
     for path in files:
         las = voxfuse.read_las(path)
         T = np.eye(4)
@@ -80,6 +80,38 @@ def test_vrt_reads_as_one_raster_in_gdal(inputs, client, tmp_path):
     mosaic, (x0, y0) = vd.mosaic(index, str(tmp_path))
     assert np.array_equal(tif["bands"][0], mosaic)
     assert tif["geotransform"][0] == x0 and tif["geotransform"][3] == y0
+
+
+def test_tiles_read_only_the_files_meeting_them(client, tmp_path):
+    # Three files cut half-open on a 10 m grid (as survey tiling tools cut them), the third with a point exactly
+    # on its far edge (x = 20.000, cell 20: the next tile's). A tile must read only the files that can put a point
+    # in it; a pad of a whole cell made every tile read its neighbours' files too (9 reads a tile in a survey).
+    rng = np.random.default_rng(5)
+    e0, n0 = 500000.0, 4000000.0
+    def strip(x0, y0, extra=()):
+        xy = np.array([x0, y0]) + rng.integers(0, 10000, (400, 2)) * 0.001
+        pts = np.column_stack([xy + [e0, n0], rng.normal(100.0, 0.5, len(xy))])
+        return np.vstack([pts, *extra])
+    clouds = [strip(0, 0), strip(10, 0), strip(10, 10, [[e0 + 20.0, n0 + 15.0, 100.0]])]
+    files = []
+    for k, pts in enumerate(clouds):
+        files.append(str(tmp_path / f"f{k}.las"))
+        voxfuse.write_las(files[-1], pts, scale=0.001)
+    origin = np.array([e0, n0, 90.0])
+    boxes = [vd._las_header_box(f) for f in files]
+    expect = {(0, 0): [files[0]], (1, 0): [files[1]], (1, 1): [files[2]], (2, 1): [files[2]], (0, 1): [],
+              (2, 0): [], (-1, 0): []}
+    for tile, mine in expect.items():
+        assert vd.tile_files(files, boxes, origin, 1.0, tile, 10) == mine, tile
+    out = tmp_path / "dem"
+    index = vd.dem_tiles(client, files, 1.0, 10, str(out), origin=origin)
+    assert sorted(tuple(t["tile"]) for t in index["tiles"]) == [(0, 0), (1, 0), (1, 1), (2, 1)]
+    assert all(t["files_read"] == 1 for t in index["tiles"])
+    ref = reference(files, origin, 1.0)
+    assert sum(t["cells"] for t in index["tiles"]) == len(ref)
+    layers = ref.layers()
+    mosaic, _ = vd.mosaic(index, str(out))
+    assert np.array_equal(mosaic, np.where(layers["count"] > 0, layers["elevation"], -9999.0).astype(np.float32))
 
 
 def test_errors(tmp_path, client):

@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""Survey-scale voxfuse.distributed: throughput, 1 -> 2 worker scaling and peak memory per worker (issue 17.5).
+
+    export PYTHONPATH=build/python OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1
+    python3 bench/dem/make_survey.py --out /tmp/voxfuse_survey --points 50e6 --size 2000
+    python3 bench/dem/survey_scale.py --survey /tmp/voxfuse_survey --pairlog /tmp/pairlog --out /tmp/voxfuse_scale
+
+DEM: vd.dem_tiles over the survey's LAS files on a fresh dask LocalCluster (worker processes, 1 thread each) of
+1 and then 2 workers, for the south-west quarter of the survey (a quarter of the files and points, same
+density) and for the whole survey. A fresh cluster per run, so a worker's ru_maxrss is the peak of that run
+alone; "growth" is that peak less the worker's RSS once voxfuse is imported (before the first tile). With the
+DEM tile equal to the file tile, the peak is set by one tile and the files it reads, so it must be the same for
+the quarter and the whole survey.
+
+TSDF: vd.tsdf_tiles over a KITTI lidar log (e.g. /tmp/pairlog from /work/shared/tools/pcd_pair_to_kitti.py),
+1 and 2 workers, scans and points per second.
+
+Timings are wall clock of the whole call (routing, every tile, index and VRT), cluster start-up excluded.
+Writes results.json in --out and prints a Markdown table.
+"""
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import time
+
+import numpy as np
+
+OMP_ENV = {"OMP_NUM_THREADS": "1", "OMP_WAIT_POLICY": "PASSIVE"}
+os.environ.update(OMP_ENV)  # before any worker is spawned: workers inherit it (and before voxfuse's OpenMP starts)
+
+import distributed  # noqa: E402
+
+import voxfuse  # noqa: E402
+import voxfuse.distributed as vd  # noqa: E402
+
+
+def _worker_memory():
+    """In a worker: (current RSS, peak RSS) in bytes of this process (Linux ru_maxrss is in KiB)."""
+    import psutil
+
+    return psutil.Process().memory_info().rss, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _warm_up():
+    import voxfuse.distributed  # noqa: F401  (the module and its C++ extension, as a tile task imports them)
+
+    return os.getpid()
+
+
+def with_cluster(n_workers, job):
+    """Runs job(client) on a fresh LocalCluster; returns (job's result, seconds, per-worker memory dicts)."""
+    with distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        client.wait_for_workers(n_workers)
+        client.run(_warm_up)
+        base = client.run(_worker_memory)
+        start = time.perf_counter()
+        result = job(client)
+        seconds = time.perf_counter() - start
+        after = client.run(_worker_memory)
+    workers = [{"base_rss_mb": base[w][0] / 2**20, "peak_rss_mb": after[w][1] / 2**20,
+                "growth_mb": (after[w][1] - base[w][0]) / 2**20} for w in sorted(after)]
+    return result, seconds, workers
+
+
+def run_dem(files, points, n_workers, out_dir, cell, tile_cells):
+    shutil.rmtree(out_dir, ignore_errors=True)
+    index, seconds, workers = with_cluster(
+        n_workers, lambda client: vd.dem_tiles(client, files, cell, tile_cells, out_dir))
+    leftovers = [f for f in os.listdir(out_dir) if ".tmp-" in f]
+    if leftovers:
+        raise RuntimeError(f"temporary files left in {out_dir}: {leftovers[:3]}")
+    return {"job": "dem", "files": len(files), "points": points, "workers": n_workers, "seconds": seconds,
+            "points_per_s": points / seconds, "tiles": len(index["tiles"]),
+            "cells": sum(t["cells"] for t in index["tiles"]), "worker_memory": workers}
+
+
+def run_tsdf(log, n_workers, out_dir, voxel, truncation, leaves, min_range):
+    shutil.rmtree(out_dir, ignore_errors=True)
+    paths, poses = log["scan_paths"], log["T_world_velo"]
+    points = sum(len(voxfuse.read_point_cloud(p).points) for p in paths)
+    index, seconds, workers = with_cluster(
+        n_workers, lambda client: vd.tsdf_tiles(client, paths, poses, voxel, truncation, leaves, out_dir,
+                                                min_range=min_range))
+    return {"job": "tsdf", "scans": len(paths), "points": points, "workers": n_workers, "seconds": seconds,
+            "points_per_s": points / seconds, "scans_per_s": len(paths) / seconds, "tiles": len(index["tiles"]),
+            "voxels": sum(t["voxels"] for t in index["tiles"]), "worker_memory": workers}
+
+
+def table(results):
+    rows = ["| job | input | workers | wall [s] | throughput | speed-up | peak RSS / worker [MB] | growth [MB] |",
+            "|---|---|---|---|---|---|---|---|"]
+    one = {}
+    for r in results:
+        what = (r["job"], r["points"])
+        if r["workers"] == 1:
+            one[what] = r["seconds"]
+        speedup = f"{one[what] / r['seconds']:.2f}x" if what in one else "-"
+        peak = " / ".join(f"{w['peak_rss_mb']:.0f}" for w in r["worker_memory"])
+        growth = " / ".join(f"{w['growth_mb']:.0f}" for w in r["worker_memory"])
+        if r["job"] == "dem":
+            inp = f"{r['points'] / 1e6:.1f} M pts, {r['files']} LAS, {r['tiles']} tiles"
+            rate = f"{r['points_per_s'] / 1e6:.2f} M pts/s"
+        else:
+            inp = f"{r['scans']} scans ({r['points'] / 1e6:.2f} M pts), {r['tiles']} tiles"
+            rate = f"{r['scans_per_s']:.2f} scans/s ({r['points_per_s'] / 1e6:.2f} M pts/s)"
+        rows.append(f"| {r['job']} | {inp} | {r['workers']} | {r['seconds']:.1f} | {rate} | {speedup} | {peak} | "
+                    f"{growth} |")
+    return "\n".join(rows)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--survey", required=True, help="folder written by make_survey.py")
+    p.add_argument("--out", required=True, help="scratch folder for the tiles (outside the repository)")
+    p.add_argument("--cell", type=float, default=1.0, help="DEM cell [m] (default 1)")
+    p.add_argument("--tile-cells", type=int, default=0, help="DEM tile edge in cells (default: the file tile)")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--skip-quarter", action="store_true", help="only the whole survey")
+    p.add_argument("--pairlog", help="KITTI lidar log for the TSDF path (skipped when not given)")
+    p.add_argument("--voxel", type=float, default=0.25)
+    p.add_argument("--truncation", type=float, default=0.75)
+    p.add_argument("--tile-leaves", type=int, default=8)
+    p.add_argument("--min-range", type=float, default=1.5)
+    args = p.parse_args()
+
+    manifest = json.load(open(os.path.join(args.survey, "survey.json")))
+    tile_cells = args.tile_cells or round(manifest["file_tile_m"] / args.cell)
+    n_side = manifest["files_per_side"]
+    subsets = []
+    if not args.skip_quarter and n_side >= 2:
+        quarter = [f for f in manifest["files"] if max(f["tile"]) < n_side // 2]
+        subsets.append(quarter)
+    subsets.append(manifest["files"])
+    results = []
+    for files in subsets:
+        paths = [os.path.join(args.survey, f["file"]) for f in files]
+        points = sum(f["points"] for f in files)
+        for n in args.workers:
+            r = run_dem(paths, points, n, os.path.join(args.out, f"dem_{len(files)}_{n}"), args.cell, tile_cells)
+            results.append(r)
+            print(json.dumps(r), flush=True)
+    if args.pairlog:
+        log = voxfuse.read_kitti_log(args.pairlog)
+        for n in args.workers:
+            r = run_tsdf(log, n, os.path.join(args.out, f"tsdf_{n}"), args.voxel, args.truncation, args.tile_leaves,
+                         args.min_range)
+            results.append(r)
+            print(json.dumps(r), flush=True)
+    meta = {"cell_m": args.cell, "tile_cells": tile_cells, "survey": args.survey, "cpu_count": os.cpu_count(),
+            "load_average_at_end": os.getloadavg(), "omp": OMP_ENV, "dask": distributed.__version__,
+            "numpy": np.__version__}
+    with open(os.path.join(args.out, "results.json"), "w") as f:
+        json.dump({"meta": meta, "results": results}, f, indent=1)
+    print(table(results))
+
+
+if __name__ == "__main__":
+    main()
