@@ -38,10 +38,12 @@ import voxfuse.distributed as vd  # noqa: E402
 
 
 def _worker_memory():
-    """In a worker: (current RSS, peak RSS) in bytes of this process (Linux ru_maxrss is in KiB)."""
+    """In a worker: (current RSS, peak RSS) in bytes of this process (Linux ru_maxrss is in KiB) and its CPU
+    seconds (user + system, all threads)."""
     import psutil
 
-    return psutil.Process().memory_info().rss, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return psutil.Process().memory_info().rss, usage.ru_maxrss * 1024, usage.ru_utime + usage.ru_stime
 
 
 def _warm_up():
@@ -62,7 +64,8 @@ def with_cluster(n_workers, job):
         seconds = time.perf_counter() - start
         after = client.run(_worker_memory)
     workers = [{"base_rss_mb": base[w][0] / 2**20, "peak_rss_mb": after[w][1] / 2**20,
-                "growth_mb": (after[w][1] - base[w][0]) / 2**20} for w in sorted(after)]
+                "growth_mb": (after[w][1] - base[w][0]) / 2**20, "cpu_s": after[w][2] - base[w][2]}
+               for w in sorted(after)]
     return result, seconds, workers
 
 
@@ -74,8 +77,10 @@ def run_dem(files, points, n_workers, out_dir, cell, tile_cells):
     if leftovers:
         raise RuntimeError(f"temporary files left in {out_dir}: {leftovers[:3]}")
     return {"job": "dem", "files": len(files), "points": points, "workers": n_workers, "seconds": seconds,
-            "points_per_s": points / seconds, "tiles": len(index["tiles"]),
-            "cells": sum(t["cells"] for t in index["tiles"]), "worker_memory": workers}
+            "points_per_s": points / seconds, "points_per_cpu_s": points / sum(w["cpu_s"] for w in workers),
+            "tiles": len(index["tiles"]), "files_read": sum(t.get("files_read", 0) for t in index["tiles"]),
+            "cells": sum(t["cells"] for t in index["tiles"]), "load_average": os.getloadavg()[0],
+            "worker_memory": workers}
 
 
 def run_tsdf(log, n_workers, out_dir, voxel, truncation, leaves, min_range):
@@ -86,13 +91,16 @@ def run_tsdf(log, n_workers, out_dir, voxel, truncation, leaves, min_range):
         n_workers, lambda client: vd.tsdf_tiles(client, paths, poses, voxel, truncation, leaves, out_dir,
                                                 min_range=min_range))
     return {"job": "tsdf", "scans": len(paths), "points": points, "workers": n_workers, "seconds": seconds,
-            "points_per_s": points / seconds, "scans_per_s": len(paths) / seconds, "tiles": len(index["tiles"]),
-            "voxels": sum(t["voxels"] for t in index["tiles"]), "worker_memory": workers}
+            "points_per_s": points / seconds, "points_per_cpu_s": points / sum(w["cpu_s"] for w in workers),
+            "scans_per_s": len(paths) / seconds, "tiles": len(index["tiles"]),
+            "voxels": sum(t["voxels"] for t in index["tiles"]), "load_average": os.getloadavg()[0],
+            "worker_memory": workers}
 
 
 def table(results):
-    rows = ["| job | input | workers | wall [s] | throughput | speed-up | peak RSS / worker [MB] | growth [MB] |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = ["| job | input | workers | wall [s] | throughput | speed-up | per worker CPU s | pts / CPU s | "
+            "peak RSS / worker [MB] | growth [MB] | load avg |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     one = {}
     for r in results:
         what = (r["job"], r["points"])
@@ -102,13 +110,14 @@ def table(results):
         peak = " / ".join(f"{w['peak_rss_mb']:.0f}" for w in r["worker_memory"])
         growth = " / ".join(f"{w['growth_mb']:.0f}" for w in r["worker_memory"])
         if r["job"] == "dem":
-            inp = f"{r['points'] / 1e6:.1f} M pts, {r['files']} LAS, {r['tiles']} tiles"
+            inp = f"{r['points'] / 1e6:.1f} M pts, {r['files']} LAS, {r['tiles']} tiles ({r['files_read']} reads)"
             rate = f"{r['points_per_s'] / 1e6:.2f} M pts/s"
         else:
             inp = f"{r['scans']} scans ({r['points'] / 1e6:.2f} M pts), {r['tiles']} tiles"
             rate = f"{r['scans_per_s']:.2f} scans/s ({r['points_per_s'] / 1e6:.2f} M pts/s)"
-        rows.append(f"| {r['job']} | {inp} | {r['workers']} | {r['seconds']:.1f} | {rate} | {speedup} | {peak} | "
-                    f"{growth} |")
+        cpu = " / ".join(f"{w['cpu_s']:.0f}" for w in r["worker_memory"])
+        rows.append(f"| {r['job']} | {inp} | {r['workers']} | {r['seconds']:.1f} | {rate} | {speedup} | {cpu} | "
+                    f"{r['points_per_cpu_s'] / 1e6:.2f} M | {peak} | {growth} | {r['load_average']:.1f} |")
     return "\n".join(rows)
 
 
@@ -119,7 +128,8 @@ def main():
     p.add_argument("--cell", type=float, default=1.0, help="DEM cell [m] (default 1)")
     p.add_argument("--tile-cells", type=int, default=0, help="DEM tile edge in cells (default: the file tile)")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
-    p.add_argument("--skip-quarter", action="store_true", help="only the whole survey")
+    p.add_argument("--subsets", nargs="+", choices=["quarter", "full"], default=["quarter", "full"],
+                   help="the survey's south-west quarter and/or all of it (default both)")
     p.add_argument("--pairlog", help="KITTI lidar log for the TSDF path (skipped when not given)")
     p.add_argument("--voxel", type=float, default=0.25)
     p.add_argument("--truncation", type=float, default=0.75)
@@ -131,10 +141,10 @@ def main():
     tile_cells = args.tile_cells or round(manifest["file_tile_m"] / args.cell)
     n_side = manifest["files_per_side"]
     subsets = []
-    if not args.skip_quarter and n_side >= 2:
-        quarter = [f for f in manifest["files"] if max(f["tile"]) < n_side // 2]
-        subsets.append(quarter)
-    subsets.append(manifest["files"])
+    if "quarter" in args.subsets and n_side >= 2:
+        subsets.append([f for f in manifest["files"] if max(f["tile"]) < n_side // 2])
+    if "full" in args.subsets:
+        subsets.append(manifest["files"])
     results = []
     for files in subsets:
         paths = [os.path.join(args.survey, f["file"]) for f in files]
