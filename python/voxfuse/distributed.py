@@ -18,7 +18,8 @@ index.json and dem.vrt (a mosaic GDAL reads as one raster).
 
 Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
 input should itself be tiled, as surveys are. A task reads only the files whose header box meets its tile (padded
-by the header's rounding, not by a cell), so a survey tiled on the DEM's tile grid is read about once.
+by the header's rounding, not by a cell): on a survey tiled on the DEM's tile grid, its own file and at most the
+three whose minimum lies on its far edges.
 
 TSDF (tsdf_tiles): a lidar log (scan files + T_world_sensor poses) fused into tiles of tile_leaves^3 OpenVDB
 leaves. A first pass (one task per scan) finds the tiles each scan's returns reach; then each tile's task fuses,
@@ -61,8 +62,9 @@ def tile_files(files, boxes, origin, cell_size, tile, tile_cells):
     """The files whose points can have a cell in `tile` (a, b): header box [lo, hi] meets the tile's half-open
     extent [x0, x0 + span) widened by a pad. The pad covers a header computed from the unquantised coordinates
     (at most half a scale unit off) and the float64 rounding of the cell key (a few 1e-16 of the coordinates'
-    size; 1e-12 of it is taken). Less than a scale unit, so a file cut half-open at the tile's edge is not read;
-    a cell's width instead made every interior tile read its 8 neighbours' files too."""
+    size; 1e-12 of it is taken). A file ending a scale unit short of the tile's near edge is not read; one
+    starting exactly on its far edge is (a point there may round into the tile). On a survey cut half-open on the
+    tile grid a tile reads its file and at most the 3 starting on its far edges; a cell's width read all 9."""
     a, b = tile
     span = tile_cells * cell_size
     x0, y0 = origin[0] + a * span, origin[1] + b * span
