@@ -13,7 +13,8 @@ in the tile (the same floor((p + t) / c) the C++ integrator computes, so every p
 fuses them in file order with the C++ engine and writes dem_<a>_<b>.tif (band 1 elevation, band 2 variance)
 and dem_<a>_<b>.vdb (lossless layers). A cell depends only on its own points, in their order, so the tiles
 equal the single-machine DEM of the same files cell for cell and need no halo. Outputs are written under a
-temporary name and renamed, so a task that Dask retries never leaves a partial file. The client then writes
+temporary name and renamed, so a task that Dask retries never leaves a partial file; the temporaries of an
+attempt killed mid-write are removed once every task has finished. The client then writes
 index.json and dem.vrt (a mosaic GDAL reads as one raster).
 
 Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
@@ -33,6 +34,7 @@ the triangles whose centroid lies in the core box, so the tiles' meshes meet wit
 import json
 import math
 import os
+import re
 import struct
 
 import numpy as np
@@ -101,6 +103,23 @@ def _write_atomically(path, write):
             os.remove(tmp)
 
 
+# The temporary names _write_atomically gives this module's outputs.
+_TEMP_NAME = re.compile(r"^(dem_-?\d+_-?\d+\.(tif|vdb)|(tsdf|mesh)_-?\d+_-?\d+_-?\d+\.(vdb|ply)|index\.json|dem\.vrt)"
+                        r"\.tmp-\d+-\d+(\.\w+)?$")
+
+
+def _remove_stale_temporaries(out_dir):
+    """Removes the temporaries of tile writes that never finished: a worker killed mid-write (by the nanny's
+    memory limit, a lost node) cannot clean up, and its retry writes under another name. Called once every task
+    has finished, so none is still being written (a zombie attempt would only fail to rename its copy)."""
+    for name in os.listdir(out_dir):
+        if _TEMP_NAME.match(name):
+            try:
+                os.remove(os.path.join(out_dir, name))
+            except FileNotFoundError:
+                pass
+
+
 def _write_text(path, text):
     with open(path, "w") as f:
         f.write(text)
@@ -166,6 +185,7 @@ def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None
                                              os.path.abspath(out_dir), classification, epsg,
                                              key=f"voxfuse-dem-tile-{a}-{b}-{os.path.abspath(out_dir)}", retries=2))
     tiles = [t for t in client.gather(futures) if t is not None]
+    _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-dem-tiles 1", "cell_size": cell_size, "tile_cells": tile_cells,
              "origin": [float(v) for v in origin], "epsg": epsg, "files": files, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
@@ -329,6 +349,7 @@ def tsdf_tiles(client, scan_paths, poses, voxel_size, truncation, tile_leaves, o
                              retries=2)
                for key, scans in sorted(by_tile.items())]
     tiles = [t for t in client.gather(futures) if t is not None]
+    _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
              "tile_leaves": tile_leaves, "halo_m": halo, "scans": scan_paths, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))

@@ -114,6 +114,21 @@ def test_tiles_read_only_the_files_meeting_them(client, tmp_path):
     assert np.array_equal(mosaic, np.where(layers["count"] > 0, layers["elevation"], -9999.0).astype(np.float32))
 
 
+def test_stale_temporaries_of_killed_writes_are_removed(inputs, client, tmp_path):
+    # A worker killed mid-write (the nanny's memory limit, a lost node) leaves its temporary; the retry writes
+    # under another name. Once every task has finished, the run removes its own kind of temporaries only.
+    stale = ["dem_0_0.tif.tmp-4242-139912.tif", "dem_-1_3.vdb.tmp-17-5.vdb", "index.json.tmp-9-9.json",
+             "tsdf_0_-3_1.vdb.tmp-1-2.vdb"]
+    kept = ["mine.tif.tmp-1-2.tif", "dem_0_0.tif.bak"]
+    for name in stale + kept:
+        (tmp_path / name).write_bytes(b"partial")
+    index = vd.dem_tiles(client, inputs, CELL, TILE, str(tmp_path))
+    left = sorted(p.name for p in tmp_path.iterdir() if ".tmp-" in p.name or p.name.endswith(".bak"))
+    assert left == sorted(kept)
+    t = index["tiles"][0]
+    assert voxfuse.ElevationMap.load(str(tmp_path / t["vdb"])).cells()["count"].sum() > 0
+
+
 def test_errors(tmp_path, client):
     with pytest.raises(ValueError, match="no input"):
         vd.dem_tiles(client, [], CELL, TILE, str(tmp_path))
