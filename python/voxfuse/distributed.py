@@ -145,14 +145,13 @@ def _dem_tile(files, origin, cell_size, tile, tile_cells, out_dir, classificatio
     name = f"dem_{a}_{b}"
     _write_atomically(os.path.join(out_dir, name + ".tif"), lambda p: dem.write_geotiff(p, epsg))
     _write_atomically(os.path.join(out_dir, name + ".vdb"), dem.save)
-    layers = dem.layers()
-    raster = dem.raster(epsg)
+    raster = dem.raster(epsg)  # the units from the map: layers() would build every layer for them
     return {"tile": [a, b], "geotiff": name + ".tif", "vdb": name + ".vdb", "cells": len(dem),
             "files_read": len(files),
             "width": int(raster.elevation.shape[1]), "height": int(raster.elevation.shape[0]),
             "top_left_x": raster.top_left_x, "top_left_y": raster.top_left_y,
             "min_elevation": raster.min_elevation, "max_elevation": raster.max_elevation,
-            "units": layers["units"]}
+            "units": dem.units}
 
 
 def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None, epsg=0, origin=None):
