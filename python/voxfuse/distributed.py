@@ -13,11 +13,14 @@ in the tile (the same floor((p + t) / c) the C++ integrator computes, so every p
 fuses them in file order with the C++ engine and writes dem_<a>_<b>.tif (band 1 elevation, band 2 variance)
 and dem_<a>_<b>.vdb (lossless layers). A cell depends only on its own points, in their order, so the tiles
 equal the single-machine DEM of the same files cell for cell and need no halo. Outputs are written under a
-temporary name and renamed, so a task that Dask retries never leaves a partial file. The client then writes
+temporary name and renamed, so a task that Dask retries never leaves a partial file; the temporaries of an
+attempt killed mid-write are removed once every task has finished. The client then writes
 index.json and dem.vrt (a mosaic GDAL reads as one raster).
 
 Memory per task: the tile's map plus the points of one input file at a time (files are read whole), so the
-input should itself be tiled, as surveys are.
+input should itself be tiled, as surveys are. A task reads only the files whose header box meets its tile (padded
+by the header's rounding, not by a cell): on a survey tiled on the DEM's tile grid, its own file and at most the
+three whose minimum lies on its far edges.
 
 TSDF (tsdf_tiles): a lidar log (scan files + T_world_sensor poses) fused into tiles of tile_leaves^3 OpenVDB
 leaves. A first pass (one task per scan) finds the tiles each scan's returns reach; then each tile's task fuses,
@@ -31,6 +34,7 @@ the triangles whose centroid lies in the core box, so the tiles' meshes meet wit
 import json
 import math
 import os
+import re
 import struct
 
 import numpy as np
@@ -38,14 +42,40 @@ import numpy as np
 from . import _voxfuse as _vf
 
 
-def las_bounds(path):
-    """(min xyz, max xyz) from a LAS/LAZ header (public header block bytes 179-226), without reading points."""
+def _las_header_box(path):
+    """(min xyz, max xyz, scale xyz) from a LAS/LAZ public header block (scale at bytes 131-154, bounds at
+    179-226), without reading points."""
     with open(path, "rb") as f:
         head = f.read(227)
     if len(head) < 227 or head[:4] != b"LASF":
         raise _vf.Error(f"{path}: not a LAS/LAZ file (no LASF signature)")
+    scale = np.array(struct.unpack_from("<3d", head, 131))
     max_x, min_x, max_y, min_y, max_z, min_z = struct.unpack_from("<6d", head, 179)
-    return np.array([min_x, min_y, min_z]), np.array([max_x, max_y, max_z])
+    return np.array([min_x, min_y, min_z]), np.array([max_x, max_y, max_z]), scale
+
+
+def las_bounds(path):
+    """(min xyz, max xyz) from a LAS/LAZ header (public header block bytes 179-226), without reading points."""
+    lo, hi, _ = _las_header_box(path)
+    return lo, hi
+
+
+def tile_files(files, boxes, origin, cell_size, tile, tile_cells):
+    """The files whose points can have a cell in `tile` (a, b): header box [lo, hi] meets the tile's half-open
+    extent [x0, x0 + span) widened by a pad. The pad covers a header computed from the unquantised coordinates
+    (at most half a scale unit off) and the float64 rounding of the cell key (a few 1e-16 of the coordinates'
+    size; 1e-12 of it is taken). A file ending a scale unit short of the tile's near edge is not read; one
+    starting exactly on its far edge is (a point there may round into the tile). On a survey cut half-open on the
+    tile grid a tile reads its file and at most the 3 starting on its far edges; a cell's width read all 9."""
+    a, b = tile
+    span = tile_cells * cell_size
+    x0, y0 = origin[0] + a * span, origin[1] + b * span
+    mine = []
+    for f, (blo, bhi, scale) in zip(files, boxes):
+        pad = 0.5 * max(abs(scale[0]), abs(scale[1])) + 1e-12 * (np.abs(blo[:2]).max() + np.abs(bhi[:2]).max() + span)
+        if blo[0] < x0 + span + pad and bhi[0] >= x0 - pad and blo[1] < y0 + span + pad and bhi[1] >= y0 - pad:
+            mine.append(f)
+    return mine
 
 
 def grid_origin(files, cell_size):
@@ -73,6 +103,23 @@ def _write_atomically(path, write):
             os.remove(tmp)
 
 
+# The temporary names _write_atomically gives this module's outputs.
+_TEMP_NAME = re.compile(r"^(dem_-?\d+_-?\d+\.(tif|vdb)|(tsdf|mesh)_-?\d+_-?\d+_-?\d+\.(vdb|ply)|index\.json|dem\.vrt)"
+                        r"\.tmp-\d+-\d+(\.\w+)?$")
+
+
+def _remove_stale_temporaries(out_dir):
+    """Removes the temporaries of tile writes that never finished: a worker killed mid-write (by the nanny's
+    memory limit, a lost node) cannot clean up, and its retry writes under another name. Called once every task
+    has finished, so none is still being written (a zombie attempt would only fail to rename its copy)."""
+    for name in os.listdir(out_dir):
+        if _TEMP_NAME.match(name):
+            try:
+                os.remove(os.path.join(out_dir, name))
+            except FileNotFoundError:
+                pass
+
+
 def _write_text(path, text):
     with open(path, "w") as f:
         f.write(text)
@@ -98,13 +145,13 @@ def _dem_tile(files, origin, cell_size, tile, tile_cells, out_dir, classificatio
     name = f"dem_{a}_{b}"
     _write_atomically(os.path.join(out_dir, name + ".tif"), lambda p: dem.write_geotiff(p, epsg))
     _write_atomically(os.path.join(out_dir, name + ".vdb"), dem.save)
-    layers = dem.layers()
-    raster = dem.raster(epsg)
+    raster = dem.raster(epsg)  # the units from the map: layers() would build every layer for them
     return {"tile": [a, b], "geotiff": name + ".tif", "vdb": name + ".vdb", "cells": len(dem),
+            "files_read": len(files),
             "width": int(raster.elevation.shape[1]), "height": int(raster.elevation.shape[0]),
             "top_left_x": raster.top_left_x, "top_left_y": raster.top_left_y,
             "min_elevation": raster.min_elevation, "max_elevation": raster.max_elevation,
-            "units": layers["units"]}
+            "units": dem.units}
 
 
 def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None, epsg=0, origin=None):
@@ -121,26 +168,23 @@ def dem_tiles(client, files, cell_size, tile_cells, out_dir, classification=None
         raise ValueError("dem_tiles: cell_size must be positive and tile_cells >= 1")
     os.makedirs(out_dir, exist_ok=True)
     origin = grid_origin(files, cell_size) if origin is None else np.asarray(origin, float)
-    bounds = [las_bounds(f) for f in files]
-    lo = np.min([b[0] for b in bounds], axis=0)
-    hi = np.max([b[1] for b in bounds], axis=0)
+    boxes = [_las_header_box(f) for f in files]
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
     span = tile_cells * cell_size
-    # Tiles overlapping the files' extent; a file goes to a tile when its header box, widened by a cell for the
-    # header's rounding, overlaps the tile.
-    a_range = range(math.floor((lo[0] - origin[0]) / span) - 1, math.floor((hi[0] - origin[0]) / span) + 1)
-    b_range = range(math.floor((lo[1] - origin[1]) / span) - 1, math.floor((hi[1] - origin[1]) / span) + 1)
+    # Tiles overlapping the files' extent (one more on each side for the pad); each reads only its files.
+    a_range = range(math.floor((lo[0] - origin[0]) / span) - 1, math.floor((hi[0] - origin[0]) / span) + 2)
+    b_range = range(math.floor((lo[1] - origin[1]) / span) - 1, math.floor((hi[1] - origin[1]) / span) + 2)
     futures = []
     for a in a_range:
         for b in b_range:
-            x0, y0 = origin[0] + a * span - cell_size, origin[1] + b * span - cell_size
-            x1, y1 = x0 + span + 2 * cell_size, y0 + span + 2 * cell_size
-            mine = [f for f, (blo, bhi) in zip(files, bounds)
-                    if blo[0] <= x1 and bhi[0] >= x0 and blo[1] <= y1 and bhi[1] >= y0]
+            mine = tile_files(files, boxes, origin, cell_size, (a, b), tile_cells)
             if mine:
                 futures.append(client.submit(_dem_tile, mine, origin, cell_size, (a, b), tile_cells,
                                              os.path.abspath(out_dir), classification, epsg,
                                              key=f"voxfuse-dem-tile-{a}-{b}-{os.path.abspath(out_dir)}", retries=2))
     tiles = [t for t in client.gather(futures) if t is not None]
+    _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-dem-tiles 1", "cell_size": cell_size, "tile_cells": tile_cells,
              "origin": [float(v) for v in origin], "epsg": epsg, "files": files, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
@@ -304,6 +348,7 @@ def tsdf_tiles(client, scan_paths, poses, voxel_size, truncation, tile_leaves, o
                              retries=2)
                for key, scans in sorted(by_tile.items())]
     tiles = [t for t in client.gather(futures) if t is not None]
+    _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
              "tile_leaves": tile_leaves, "halo_m": halo, "scans": scan_paths, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
