@@ -13,6 +13,7 @@
 #include <voxfuse/registration/trajectory_eval.hpp>
 #include <voxfuse/stereo/calibration.hpp>
 #include <voxfuse/stereo/rectification.hpp>
+#include <voxfuse/stereo/feature_odometry.hpp>
 #include <voxfuse/stereo/icp_odometry.hpp>
 #include <voxfuse/stereo/sdf_odometry.hpp>
 
@@ -32,6 +33,7 @@ namespace fs = std::filesystem;
 
 constexpr const char* kSdfPipeline = "SdfTrackingFromStereo";
 constexpr const char* kIcpPipeline = "DenseRegistrationFromStereo";
+constexpr const char* kFeaturePipeline = "ReconstructionFromStereo";
 
 /// A clip of rectified grey pairs with optional ground truth (left rectified camera to world).
 struct Clip {
@@ -172,7 +174,8 @@ int Run(const std::vector<std::string>& raw) {
               false, ""},
              {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
                                                       "SDF tracker, then fused) or " + kIcpPipeline +
-                              " (point-to-plane ICP between consecutive stereo clouds, then fused)",
+                              " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
+                              kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused)",
               true, false, kSdfPipeline},
              {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
              {"frames", "use at most this many frames (0 = all)", true, false, "0"},
@@ -207,10 +210,11 @@ int Run(const std::vector<std::string>& raw) {
   }
   if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
   const std::string pipeline = args.Get("pipeline");
-  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline)
-    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + " and " +
-                     kIcpPipeline);
+  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline && pipeline != kFeaturePipeline)
+    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + ", " +
+                     kIcpPipeline + " and " + kFeaturePipeline);
   const bool icp = pipeline == kIcpPipeline;
+  const bool features = pipeline == kFeaturePipeline;
   const bool kitti = args.Has("kitti");
   const long frames_limit = args.GetInt("frames"), threads = args.GetInt("threads");
   if (frames_limit < 0) throw UsageError("--frames must be >= 0");
@@ -245,7 +249,17 @@ int Run(const std::vector<std::string>& raw) {
   if (frames_limit > 0) count = std::min(count, static_cast<size_t>(frames_limit));
   std::optional<stereo::SdfOdometry> sdf_odometry;
   std::optional<stereo::IcpOdometry> icp_odometry;
-  if (icp) {
+  std::optional<stereo::FeatureOdometry> feature_odometry;
+  if (features) {
+    stereo::FeatureOdometryConfig fc;
+    fc.disparity = config.disparity;
+    fc.fusion = config.fusion;
+    fc.voxel_size_m = config.voxel_size_m;
+    fc.truncation_m = config.truncation_m;
+    fc.max_feature_depth_m = config.fusion.max_depth_m;
+    fc.num_threads = config.num_threads;
+    feature_odometry.emplace(clip.stereo, fc);
+  } else if (icp) {
     stereo::IcpOdometryConfig ic;
     ic.disparity = config.disparity;
     ic.fusion = config.fusion;
@@ -269,7 +283,8 @@ int Run(const std::vector<std::string>& raw) {
   } else {
     sdf_odometry.emplace(clip.stereo, config);
   }
-  const Volume& volume = icp ? icp_odometry->volume() : sdf_odometry->volume();
+  const Volume& volume =
+      features ? feature_odometry->volume() : icp ? icp_odometry->volume() : sdf_odometry->volume();
   io::Trajectory trajectory;
   std::ostringstream fom;
   size_t lost = 0;
@@ -282,7 +297,24 @@ int Run(const std::vector<std::string>& raw) {
     JsonObject disparity, registration, fusion, line;
     bool tracked = false;
     Pose T_world_camera = Pose::Identity();
-    if (icp) {
+    if (features) {
+      const stereo::FeatureOdometryFrame f = feature_odometry->AddFrame(left, right);
+      seconds_compute += f.seconds_disparity + f.seconds_features + f.seconds_motion + f.seconds_fusion;
+      tracked = f.tracked, T_world_camera = f.T_world_camera;
+      disparity.Add("matched_fraction", f.matched_fraction).Add("seconds", f.seconds_disparity);
+      JsonObject feature_fom, matching;
+      feature_fom.Add("count", f.features).Add("mean_response", f.mean_response)
+          .Add("stereo_matches", f.stereo_matches).Add("seconds", f.seconds_features);
+      matching.Add("candidates", f.temporal_candidates).Add("matches", f.temporal_matches)
+          .Add("fundamental_inliers", f.fundamental_inliers).Add("distance_ratio", f.match_distance_ratio);
+      registration.Add("points", f.pnp_correspondences).Add("inliers", f.pnp_inliers)
+          .Add("inlier_percent", f.pnp_inlier_percent)
+          .Add("used_fraction", f.pnp_correspondences ? 0.01 * f.pnp_inlier_percent : 0.0)
+          .Add("reprojection_rmse_px", f.reprojection_rmse_px).Add("seconds", f.seconds_motion);
+      fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
+          .Add("seconds", f.seconds_fusion);
+      line.Add("features", feature_fom).Add("matching", matching);
+    } else if (icp) {
       const stereo::IcpOdometryFrame f = icp_odometry->AddFrame(left, right);
       seconds_compute += f.seconds_disparity + f.seconds_registration + f.seconds_fusion;
       tracked = f.tracked, T_world_camera = f.T_world_camera;

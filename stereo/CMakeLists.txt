@@ -13,5 +13,6 @@ if(TARGET voxfuse_tracking)
   file(GLOB stereo_mapping_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mapping/*.cpp)
   voxfuse_add_library(stereo_mapping
     SOURCES ${stereo_mapping_sources}
-    PUBLIC_DEPS voxfuse::stereo voxfuse::fusion voxfuse::registration voxfuse::tracking)
+    PUBLIC_DEPS voxfuse::stereo voxfuse::fusion voxfuse::registration voxfuse::tracking
+    PRIVATE_DEPS opencv_core opencv_features2d opencv_calib3d)
 endif()
