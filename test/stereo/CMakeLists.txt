@@ -22,3 +22,11 @@ if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
   target_compile_definitions(test_cli_stereo PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
   add_dependencies(test_cli_stereo voxfuse)
 endif()
+if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
+  # slow: three whole clips (20 + 20 + 25 pairs, ~10-20 s each idle in Release) through voxfuse stereo
+  voxfuse_add_test(test_cli_feature_odometry SOURCES test_cli_feature_odometry.cpp
+    DEPS voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+  target_include_directories(test_cli_feature_odometry PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
+  target_compile_definitions(test_cli_feature_odometry PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
+  add_dependencies(test_cli_feature_odometry voxfuse)
+endif()

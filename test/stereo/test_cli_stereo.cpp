@@ -15,7 +15,7 @@ using voxfuse::test::RunResult;
 
 // Five frames (4.8 m): every output written, row 0 the identity, no frame lost, one fom line per frame, and the
 // drift within the bar for every pipeline (5 % of the path; the full clip measures 1.9 % with the SDF
-// tracker, 1.2 % with ICP).
+// tracker, 1.2 % with ICP, 1.4 % with ReconstructionFromStereo).
 void RunKittiFrames(const std::string& pipeline) {
   const auto dir = voxfuse::test::ScratchDir("cli_stereo_" + pipeline);
   const RunResult r = RunCli("stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() +
@@ -55,6 +55,11 @@ TEST(CliStereo, DenseRegistrationOnKittiFrames) {
   RunKittiFrames("DenseRegistrationFromStereo");
 }
 
+TEST(CliStereo, FeatureReconstructionOnKittiFrames) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  RunKittiFrames("ReconstructionFromStereo");
+}
+
 TEST(CliStereo, BadInputIsNamed) {
   const auto dir = voxfuse::test::ScratchDir("cli_stereo_bad");
   RunResult r = RunCli("stereo --kitti " + (dir / "none").string() + " --out " + (dir / "out").string());
@@ -65,6 +70,7 @@ TEST(CliStereo, BadInputIsNamed) {
   EXPECT_NE(r.output.find("Nope"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("SdfTrackingFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("DenseRegistrationFromStereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ReconstructionFromStereo"), std::string::npos) << r.output;
   r = RunCli("stereo --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--kitti"), std::string::npos) << r.output;
