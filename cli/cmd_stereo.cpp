@@ -34,6 +34,7 @@ namespace fs = std::filesystem;
 constexpr const char* kSdfPipeline = "SdfTrackingFromStereo";
 constexpr const char* kIcpPipeline = "DenseRegistrationFromStereo";
 constexpr const char* kFeaturePipeline = "ReconstructionFromStereo";
+constexpr const char* kWindowPipeline = "EstimationFromStereo";
 
 /// A clip of rectified grey pairs with optional ground truth (left rectified camera to world).
 struct Clip {
@@ -175,7 +176,8 @@ int Run(const std::vector<std::string>& raw) {
              {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
                                                       "SDF tracker, then fused) or " + kIcpPipeline +
                               " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
-                              kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused)",
+                              kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused) or " +
+                              kWindowPipeline + " (the same + least squares over the last 5 poses from 3D-3D pairs)",
               true, false, kSdfPipeline},
              {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
              {"frames", "use at most this many frames (0 = all)", true, false, "0"},
@@ -210,11 +212,12 @@ int Run(const std::vector<std::string>& raw) {
   }
   if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
   const std::string pipeline = args.Get("pipeline");
-  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline && pipeline != kFeaturePipeline)
+  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline && pipeline != kFeaturePipeline &&
+      pipeline != kWindowPipeline)
     throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + ", " +
-                     kIcpPipeline + " and " + kFeaturePipeline);
+                     kIcpPipeline + ", " + kFeaturePipeline + " and " + kWindowPipeline);
   const bool icp = pipeline == kIcpPipeline;
-  const bool features = pipeline == kFeaturePipeline;
+  const bool features = pipeline == kFeaturePipeline || pipeline == kWindowPipeline;
   const bool kitti = args.Has("kitti");
   const long frames_limit = args.GetInt("frames"), threads = args.GetInt("threads");
   if (frames_limit < 0) throw UsageError("--frames must be >= 0");
@@ -258,6 +261,7 @@ int Run(const std::vector<std::string>& raw) {
     fc.truncation_m = config.truncation_m;
     fc.max_feature_depth_m = config.fusion.max_depth_m;
     fc.num_threads = config.num_threads;
+    if (pipeline == kWindowPipeline) fc.window_size = 5;
     feature_odometry.emplace(clip.stereo, fc);
   } else if (icp) {
     stereo::IcpOdometryConfig ic;
@@ -310,7 +314,8 @@ int Run(const std::vector<std::string>& raw) {
       registration.Add("points", f.pnp_correspondences).Add("inliers", f.pnp_inliers)
           .Add("inlier_percent", f.pnp_inlier_percent)
           .Add("used_fraction", f.pnp_correspondences ? 0.01 * f.pnp_inlier_percent : 0.0)
-          .Add("reprojection_rmse_px", f.reprojection_rmse_px).Add("seconds", f.seconds_motion);
+          .Add("reprojection_rmse_px", f.reprojection_rmse_px).Add("window_constraints", f.window_constraints)
+          .Add("window_cost", f.window_cost).Add("seconds", f.seconds_motion);
       fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
           .Add("seconds", f.seconds_fusion);
       line.Add("features", feature_fom).Add("matching", matching);

@@ -2,6 +2,8 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include "pose_window.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -9,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 
 namespace voxfuse::stereo {
@@ -191,7 +194,49 @@ struct FeatureOdometry::Keyframe {
   cv::Mat descriptors;
   std::vector<Eigen::Vector3d> points;  ///< per keypoint, in its camera frame
   std::vector<bool> has_point;          ///< keypoint was matched left-right and triangulated
+  std::vector<Eigen::Matrix3d> covariances;  ///< of the points [m^2]
 };
+
+struct FeatureOdometry::Window {
+  struct Entry {
+    size_t frame = 0;
+    Pose T_world_camera = Pose::Identity();
+    std::shared_ptr<const Keyframe> keyframe;
+  };
+  std::deque<Entry> entries;
+  /// Constraints with a and b holding frame numbers (mapped to window slots when solving).
+  std::vector<PointPairConstraint> constraints;
+};
+
+namespace {
+
+/// Descriptor matches from a's to b's triangulated features (ratio test + cross check); indices are keypoints'.
+std::vector<cv::DMatch> MatchPoints(const cv::Mat& da, const std::vector<bool>& ha, const cv::Mat& db,
+                                    const std::vector<bool>& hb, double ratio, int max_distance) {
+  std::vector<int> ia, ib;
+  for (size_t i = 0; i < ha.size(); ++i)
+    if (ha[i]) ia.push_back(static_cast<int>(i));
+  for (size_t i = 0; i < hb.size(); ++i)
+    if (hb[i]) ib.push_back(static_cast<int>(i));
+  std::vector<cv::DMatch> out;
+  if (ia.size() < 2 || ib.size() < 2) return out;
+  cv::Mat sa(static_cast<int>(ia.size()), da.cols, da.type()), sb(static_cast<int>(ib.size()), db.cols, db.type());
+  for (size_t i = 0; i < ia.size(); ++i) da.row(ia[i]).copyTo(sa.row(static_cast<int>(i)));
+  for (size_t i = 0; i < ib.size(); ++i) db.row(ib[i]).copyTo(sb.row(static_cast<int>(i)));
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::vector<std::vector<cv::DMatch>> forward;
+  std::vector<cv::DMatch> backward;
+  matcher.knnMatch(sa, sb, forward, 2);
+  matcher.match(sb, sa, backward);
+  for (const auto& m : forward) {
+    if (m.size() < 2 || !(m[0].distance < ratio * m[1].distance) || m[0].distance > max_distance) continue;
+    if (backward[static_cast<size_t>(m[0].trainIdx)].trainIdx != m[0].queryIdx) continue;
+    out.emplace_back(ia[static_cast<size_t>(m[0].queryIdx)], ib[static_cast<size_t>(m[0].trainIdx)], m[0].distance);
+  }
+  return out;
+}
+
+}  // namespace
 
 FeatureOdometry::FeatureOdometry(const RectifiedStereo& stereo, const FeatureOdometryConfig& config)
     : stereo_(stereo), config_(config) {
@@ -216,7 +261,11 @@ FeatureOdometry::FeatureOdometry(const RectifiedStereo& stereo, const FeatureOdo
           "FeatureOdometry: need min_inliers >= 6 (PnP's minimum) and min_inlier_fraction in [0, 1]");
   config_.disparity.num_threads = config.num_threads;
   config_.fusion.num_threads = config.num_threads;
+  Require(config.window_size >= 0 && config.window_links >= 1 && config.point_pixel_sigma > 0 &&
+              config.point_disparity_sigma > 0,
+          "FeatureOdometry: need window_size >= 0, window_links >= 1 and positive point sigmas");
   volume_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
+  window_ = std::make_unique<Window>();
 }
 
 FeatureOdometry::~FeatureOdometry() = default;
@@ -244,7 +293,7 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
   const int cells = c.grid_cols * c.grid_rows;
   const cv::Ptr<cv::ORB> orb = cv::ORB::create(4 * cells * c.features_per_cell, 1.2f, c.pyramid_levels, 19, 0, 2,
                                                cv::ORB::HARRIS_SCORE, 31, c.fast_threshold);
-  auto current = std::make_unique<Keyframe>();
+  auto current = std::make_shared<Keyframe>();
   DetectBucketed(orb, L, c, c.features_per_cell, current->keypoints, current->descriptors);
   std::vector<cv::KeyPoint> right_keypoints;
   cv::Mat right_descriptors;
@@ -297,6 +346,7 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
   }
   current->points.assign(n, Eigen::Vector3d::Zero());
   current->has_point.assign(n, false);
+  current->covariances.assign(n, Eigen::Matrix3d::Zero());
   for (size_t i = 0; i < n; ++i) {
     const int j = left_best[i];
     if (j < 0 || right_best[static_cast<size_t>(j)] != static_cast<int>(i)) continue;
@@ -314,6 +364,9 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
     if (z < c.fusion.min_depth_m || z > c.max_feature_depth_m) continue;
     current->points[i] = Eigen::Vector3d((k.pt.x - cam.cx) * z / cam.fx, (k.pt.y - cam.cy) * z / cam.fy, z);
     current->has_point[i] = true;
+    const double pixel_sigma = c.point_pixel_sigma * std::pow(1.2, k.octave);
+    current->covariances[i] =
+        StereoPointCovariance(k.pt.x, k.pt.y, d, cam, stereo_.baseline, pixel_sigma, c.point_disparity_sigma);
     ++frame.stereo_matches;
   }
   frame.seconds_features = Since(t0);
@@ -411,12 +464,15 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
       frame.T_world_camera = T_world_last_ * T_previous_current;
     }
   }
+  if (frame.tracked && c.window_size >= 2) RefineWindow(current, frame);
   frame.seconds_motion = Since(t0);
 
   t0 = std::chrono::steady_clock::now();
   if (frame.tracked) {
     frame.integration = FuseStereoDepth(*volume_, depth, stereo_, frame.T_world_camera, c.fusion);
-    if (frames_ > 0 && lost_since_tracked_ == 0) T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
+    const auto& entries = window_->entries;  // with a window, the motion between the two refined last poses
+    const Pose T_world_before = entries.size() >= 2 ? entries[entries.size() - 2].T_world_camera : T_world_last_;
+    if (frames_ > 0 && lost_since_tracked_ == 0) T_last_previous_ = T_world_before.inverse() * frame.T_world_camera;
     T_world_last_ = frame.T_world_camera;
     previous_ = std::move(current);
     lost_since_tracked_ = 0;
@@ -426,6 +482,51 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
   frame.seconds_fusion = Since(t0);
   ++frames_;
   return frame;
+}
+
+void FeatureOdometry::RefineWindow(const std::shared_ptr<const Keyframe>& current, FeatureOdometryFrame& frame) {
+  const FeatureOdometryConfig& c = config_;
+  Window& w = *window_;
+  constexpr double kChi2Gate = 11.34;  // 3 degrees of freedom, 99 %: pairs farther apart are wrong matches
+  const size_t links = std::min(w.entries.size(), static_cast<size_t>(c.window_links));
+  for (size_t l = 0; l < links; ++l) {
+    const Window::Entry& e = w.entries[w.entries.size() - 1 - l];
+    const Keyframe& k = *e.keyframe;
+    const Pose T_e_c = e.T_world_camera.inverse() * frame.T_world_camera;
+    for (const cv::DMatch& m : MatchPoints(current->descriptors, current->has_point, k.descriptors, k.has_point,
+                                           c.ratio, c.max_descriptor_distance)) {
+      const size_t ic = static_cast<size_t>(m.queryIdx), ie = static_cast<size_t>(m.trainIdx);
+      const Eigen::Vector3d r = T_e_c * current->points[ic] - k.points[ie];
+      const Eigen::Matrix3d C =
+          T_e_c.linear() * current->covariances[ic] * T_e_c.linear().transpose() + k.covariances[ie];
+      if (!(r.dot(C.ldlt().solve(r)) <= kChi2Gate)) continue;
+      PointPairConstraint pair;
+      pair.a = e.frame, pair.b = frames_;
+      pair.p_a = k.points[ie], pair.p_b = current->points[ic];
+      pair.cov_a = k.covariances[ie], pair.cov_b = current->covariances[ic];
+      w.constraints.push_back(pair);
+    }
+  }
+  w.entries.push_back({frames_, frame.T_world_camera, current});
+  while (w.entries.size() > static_cast<size_t>(c.window_size)) w.entries.pop_front();
+  const size_t first = w.entries.front().frame;
+  w.constraints.erase(std::remove_if(w.constraints.begin(), w.constraints.end(),
+                                     [&](const PointPairConstraint& p) { return p.a < first || p.b < first; }),
+                      w.constraints.end());
+  if (w.entries.size() < 2) return;
+  std::vector<Pose> poses;
+  std::vector<size_t> frame_numbers;
+  for (const Window::Entry& e : w.entries) poses.push_back(e.T_world_camera), frame_numbers.push_back(e.frame);
+  const auto slot = [&](size_t number) {
+    return static_cast<size_t>(std::lower_bound(frame_numbers.begin(), frame_numbers.end(), number) -
+                               frame_numbers.begin());
+  };
+  std::vector<PointPairConstraint> local = w.constraints;
+  for (PointPairConstraint& p : local) p.a = slot(p.a), p.b = slot(p.b);
+  frame.window_cost = RefinePoseWindow(poses, local);
+  frame.window_constraints = local.size();
+  for (size_t i = 0; i < poses.size(); ++i) w.entries[i].T_world_camera = poses[i];
+  frame.T_world_camera = poses.back();
 }
 
 }  // namespace voxfuse::stereo

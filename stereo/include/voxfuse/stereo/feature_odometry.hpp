@@ -43,6 +43,12 @@ struct FeatureOdometryConfig {
   /// cancel the first-order bias depth errors give the translation (see the .cpp). Off: measured on the KITTI
   /// clips it changed drift by < 0.2 points either way (bench/stereo/RESULTS.md) for twice the PnP time.
   bool bidirectional = false;
+  // --- EstimationFromStereo: windowed least squares over the last poses (0 = ReconstructionFromStereo) ---
+  /// Poses refined together from the 3D-3D constraints between their frames; the oldest one anchors the window.
+  int window_size = 0;
+  int window_links = 2;              ///< each new frame is matched to this many of the frames before it
+  double point_pixel_sigma = 0.5;    ///< a feature's position 1-sigma at level 0 [px] (times 1.2^octave)
+  double point_disparity_sigma = 0.5;  ///< a triangulated disparity's 1-sigma [px]
   unsigned rng_seed = 0x5eed;             ///< cv::theRNG's state before each RANSAC (results reproducible)
   int num_threads = 0;  ///< disparity and fusion; 0 = OpenMP default; results do not depend on it
 };
@@ -65,6 +71,8 @@ struct FeatureOdometryFrame {
   double pnp_inlier_percent = 0.0;         ///< PnP: RANSAC inliers / correspondences x 100
   double reprojection_rmse_px = 0.0;       ///< over the inliers after refinement
   size_t backward_inliers = 0;             ///< PnP of the current 3D points into the previous image
+  size_t window_constraints = 0;           ///< 3D-3D pairs in the window's refinement (EstimationFromStereo)
+  double window_cost = 0.0;                ///< its final robust cost (half squared Mahalanobis sum)
   double matched_fraction = 0.0;           ///< dense disparity: share of pixels matched
   IntegrationStats integration;
   double seconds_disparity = 0.0, seconds_features = 0.0, seconds_motion = 0.0, seconds_fusion = 0.0;
@@ -88,7 +96,12 @@ class FeatureOdometry {
   FeatureOdometryConfig config_;
   std::unique_ptr<Volume> volume_;
   DisparityWorkspace workspace_;
-  std::unique_ptr<Keyframe> previous_;
+  struct Window;    // the refined poses, their keyframes and the constraints between them
+  std::shared_ptr<const Keyframe> previous_;
+  std::unique_ptr<Window> window_;
+  /// Adds the tracked frame to the window with its constraints to the frames before it and refines the window;
+  /// frame.T_world_camera becomes the refined pose.
+  void RefineWindow(const std::shared_ptr<const Keyframe>& current, FeatureOdometryFrame& frame);
   Pose T_world_last_ = Pose::Identity();
   Pose T_last_previous_ = Pose::Identity();
   size_t frames_ = 0;
