@@ -1,5 +1,6 @@
-// ReconstructionFromStereo (2D features + PnP) through voxfuse stereo on the real clips: drift on both KITTI
-// clips, the static EuRoC sensor, per-frame figures of merit, and poses independent of the thread count.
+// The 2D-matching pipelines through voxfuse stereo on the real clips: ReconstructionFromStereo (2D features + PnP)
+// and EstimationFromStereo (the same + least squares over a window of poses). Drift on both KITTI clips, the
+// static EuRoC sensor, per-frame figures of merit, and poses independent of the thread count.
 #include "cli_run.hpp"
 #include "stereo_test_util.hpp"
 
@@ -13,11 +14,14 @@ using voxfuse::test::JsonField;
 using voxfuse::test::RunCli;
 using voxfuse::test::RunResult;
 
-constexpr const char* kPipeline = " --pipeline ReconstructionFromStereo";
-
-RunResult RunClip(const std::string& source, const fs::path& out, const std::string& extra = "") {
-  return RunCli("stereo " + source + kPipeline + " --threads 2 --out " + out.string() + " --json" + extra);
-}
+class CliFeatureOdometry : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::string Pipeline() const { return " --pipeline " + GetParam(); }
+  fs::path Scratch(const std::string& name) const { return voxfuse::test::ScratchDir(name + "_" + GetParam()); }
+  RunResult RunClip(const std::string& source, const fs::path& out) const {
+    return RunCli("stereo " + source + Pipeline() + " --threads 2 --out " + out.string() + " --json");
+  }
+};
 
 std::string ReadAll(const fs::path& file) {
   std::ifstream in(file);
@@ -27,11 +31,11 @@ std::string ReadAll(const fs::path& file) {
 }
 
 // The whole 20-frame clip, no frame lost. Bars from the measurement (bench/stereo/RESULTS.md, 2026-12-22):
-// kitti06 1.39 % of 22.7 m, so 2.5 % leaves room for a different OpenCV build's ORB / RANSAC; the best-
-// pipeline bar is 1.5 %, which this pipeline meets here.
-TEST(CliFeatureOdometry, Kitti06Drift) {
+// kitti06 1.39 % (Reconstruction) and 1.42 % (Estimation) of 22.7 m, so 2.5 % leaves room for a different OpenCV
+// build's ORB / RANSAC; the best-pipeline bar is 1.5 %, which both meet here.
+TEST_P(CliFeatureOdometry, Kitti06Drift) {
   VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
-  const auto dir = voxfuse::test::ScratchDir("cli_feature_k06");
+  const auto dir = Scratch("cli_feature_k06");
   const RunResult r = RunClip("--kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(JsonField(r.output, "frames"), 20.0);
@@ -42,12 +46,12 @@ TEST(CliFeatureOdometry, Kitti06Drift) {
     EXPECT_TRUE(fs::is_regular_file(dir / file)) << file;
 }
 
-// kitti01 (mostly distant structure, median feature disparity 5-13 px): measured 5.80 %, above the 5 %
-// for every pipeline (every stereo pipeline here overestimates its first steps by 3-10 %, see RESULTS.md). The
+// kitti01 (mostly distant structure, median feature disparity 5-13 px): measured 5.80 % / 5.26 %, above the
+// issue's 5 % for every pipeline (every stereo pipeline here overestimates its first steps by 3-10 %, see RESULTS.md). The
 // bar, 8 %, guards against regressions from the measured value, not the goal.
-TEST(CliFeatureOdometry, Kitti01Drift) {
+TEST_P(CliFeatureOdometry, Kitti01Drift) {
   VOXFUSE_REQUIRE_DATA("stereo_vo_kitti01");
-  const auto dir = voxfuse::test::ScratchDir("cli_feature_k01");
+  const auto dir = Scratch("cli_feature_k01");
   const RunResult r = RunClip("--kitti " + voxfuse::test::DataPath("stereo_vo_kitti01").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(JsonField(r.output, "lost_frames"), 0.0);
@@ -55,10 +59,11 @@ TEST(CliFeatureOdometry, Kitti01Drift) {
   EXPECT_LT(JsonField(r.output, "max_rotation_error_deg"), 1.5);  // measured 0.62 deg over a 51 deg turn
 }
 
-// The EuRoC sensor is static over the 25 pairs: the bars, 1 cm and 0.2 deg (measured 2.8 mm, 0.11 deg).
-TEST(CliFeatureOdometry, EurocStaticSensorStaysPut) {
+// The EuRoC sensor is static over the 25 pairs: the bars, 1 cm and 0.2 deg (measured 2.8 mm, 0.11 deg
+// Reconstruction; 3.1 mm, 0.17 deg Estimation).
+TEST_P(CliFeatureOdometry, EurocStaticSensorStaysPut) {
   VOXFUSE_REQUIRE_DATA("euroc_v101_stereo_imu");
-  const auto dir = voxfuse::test::ScratchDir("cli_feature_euroc");
+  const auto dir = Scratch("cli_feature_euroc");
   const RunResult r = RunClip("--euroc " + voxfuse::test::DataPath("euroc_v101_stereo_imu").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(JsonField(r.output, "lost_frames"), 0.0);
@@ -68,11 +73,11 @@ TEST(CliFeatureOdometry, EurocStaticSensorStaysPut) {
 
 // Six frames at 1 and 2 threads: byte-identical poses (fixed RANSAC seed, OpenCV's results do not depend on its
 // thread count); each fom line carries the figures of merit for features, matches and PnP.
-TEST(CliFeatureOdometry, ThreadsGiveIdenticalPosesAndFiguresOfMerit) {
+TEST_P(CliFeatureOdometry, ThreadsGiveIdenticalPosesAndFiguresOfMerit) {
   VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
-  const std::string kitti = "stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() + kPipeline +
+  const std::string kitti = "stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() + Pipeline() +
                             " --frames 6 --json --out ";
-  const auto one = voxfuse::test::ScratchDir("cli_feature_t1"), two = voxfuse::test::ScratchDir("cli_feature_t2");
+  const auto one = Scratch("cli_feature_t1"), two = Scratch("cli_feature_t2");
   const RunResult r1 = RunCli(kitti + one.string() + " --threads 1");
   const RunResult r2 = RunCli(kitti + two.string() + " --threads 2");
   ASSERT_EQ(r1.exit_code, 0) << r1.output;
@@ -94,5 +99,8 @@ TEST(CliFeatureOdometry, ThreadsGiveIdenticalPosesAndFiguresOfMerit) {
   }
   EXPECT_EQ(lines, 6u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Pipelines, CliFeatureOdometry,
+                         ::testing::Values(std::string("ReconstructionFromStereo"), std::string("EstimationFromStereo")));
 
 }  // namespace

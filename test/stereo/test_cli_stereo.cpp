@@ -71,6 +71,7 @@ TEST(CliStereo, BadInputIsNamed) {
   EXPECT_NE(r.output.find("SdfTrackingFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("DenseRegistrationFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("ReconstructionFromStereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("EstimationFromStereo"), std::string::npos) << r.output;
   r = RunCli("stereo --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--kitti"), std::string::npos) << r.output;
