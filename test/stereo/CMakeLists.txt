@@ -7,6 +7,9 @@ if(TARGET voxfuse_stereo_mapping)
   # slow: 20 KITTI frames matched and fused (~8 s idle in Release, minutes under the sanitizers)
   voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+  # EstimationFromStereo's window refinement (a private header of stereo/mapping), synthetic, fast
+  voxfuse_add_test(test_pose_window SOURCES test_pose_window.cpp DEPS voxfuse::stereo_mapping voxfuse::core)
+  target_include_directories(test_pose_window PRIVATE ${PROJECT_SOURCE_DIR}/stereo/mapping)
 endif()
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
