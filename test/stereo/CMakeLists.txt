@@ -10,6 +10,9 @@ if(TARGET voxfuse_stereo_mapping)
   # EstimationFromStereo's window refinement (a private header of stereo/mapping), synthetic, fast
   voxfuse_add_test(test_pose_window SOURCES test_pose_window.cpp DEPS voxfuse::stereo_mapping voxfuse::core)
   target_include_directories(test_pose_window PRIVATE ${PROJECT_SOURCE_DIR}/stereo/mapping)
+  # FeatureOdometry on synthetic pairs (tracked, lost, refused settings), fast
+  voxfuse_add_test(test_feature_odometry SOURCES test_feature_odometry.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
 endif()
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
