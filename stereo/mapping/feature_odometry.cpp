@@ -310,7 +310,7 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
   }
   const double fb = cam.fx * stereo_.baseline;
   const double max_disparity = fb / std::max(c.fusion.min_depth_m, 1e-3);
-  std::vector<int> left_best(n, -1), left_distance(n, std::numeric_limits<int>::max());
+  std::vector<int> left_best(n, -1);
   std::vector<int> right_best(right_keypoints.size(), -1),
       right_distance(right_keypoints.size(), std::numeric_limits<int>::max());
   for (size_t i = 0; i < n; ++i) {
@@ -342,7 +342,7 @@ FeatureOdometryFrame FeatureOdometry::AddFrame(const GreyImage& left, const Grey
       }
     if (best_j >= 0 && best <= c.max_descriptor_distance &&
         (second == std::numeric_limits<int>::max() || best < c.ratio * second))
-      left_best[i] = best_j, left_distance[i] = best;
+      left_best[i] = best_j;
   }
   current->points.assign(n, Eigen::Vector3d::Zero());
   current->has_point.assign(n, false);
