@@ -7,6 +7,12 @@ if(TARGET voxfuse_stereo_mapping)
   # slow: 20 KITTI frames matched and fused (~8 s idle in Release, minutes under the sanitizers)
   voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+  # EstimationFromStereo's window refinement (a private header of stereo/mapping), synthetic, fast
+  voxfuse_add_test(test_pose_window SOURCES test_pose_window.cpp DEPS voxfuse::stereo_mapping voxfuse::core)
+  target_include_directories(test_pose_window PRIVATE ${PROJECT_SOURCE_DIR}/stereo/mapping)
+  # FeatureOdometry on synthetic pairs (tracked, lost, refused settings), fast
+  voxfuse_add_test(test_feature_odometry SOURCES test_feature_odometry.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
 endif()
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
@@ -21,4 +27,12 @@ if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
   target_include_directories(test_cli_stereo PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
   target_compile_definitions(test_cli_stereo PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
   add_dependencies(test_cli_stereo voxfuse)
+endif()
+if(TARGET voxfuse AND TARGET voxfuse_stereo_mapping)
+  # slow: three whole clips (20 + 20 + 25 pairs, ~10-20 s each idle in Release) through voxfuse stereo
+  voxfuse_add_test(test_cli_feature_odometry SOURCES test_cli_feature_odometry.cpp
+    DEPS voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+  target_include_directories(test_cli_feature_odometry PRIVATE ${PROJECT_SOURCE_DIR}/test/cli)
+  target_compile_definitions(test_cli_feature_odometry PRIVATE VOXFUSE_CLI="$<TARGET_FILE:voxfuse>")
+  add_dependencies(test_cli_feature_odometry voxfuse)
 endif()
