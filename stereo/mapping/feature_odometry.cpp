@@ -2,6 +2,7 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include "odometry_checks.hpp"
 #include "pose_window.hpp"
 
 #include <opencv2/calib3d.hpp>
@@ -16,11 +17,9 @@
 
 namespace voxfuse::stereo {
 
-namespace {
+using detail::Since;
 
-double Since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+namespace {
 
 cv::Mat Wrap(const GreyImage& image) {
   return cv::Mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.data.data()));
