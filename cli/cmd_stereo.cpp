@@ -14,6 +14,7 @@
 #include <voxfuse/stereo/calibration.hpp>
 #include <voxfuse/stereo/rectification.hpp>
 #include <voxfuse/stereo/icp_odometry.hpp>
+#include <voxfuse/stereo/keypoint_odometry.hpp>
 #include <voxfuse/stereo/sdf_odometry.hpp>
 
 #include <algorithm>
@@ -32,6 +33,8 @@ namespace fs = std::filesystem;
 
 constexpr const char* kSdfPipeline = "SdfTrackingFromStereo";
 constexpr const char* kIcpPipeline = "DenseRegistrationFromStereo";
+constexpr const char* kRegistrationPipeline = "RegistrationFromStereo";
+constexpr const char* kSparsePipeline = "SparseRegistrationFromStereo";
 
 /// A clip of rectified grey pairs with optional ground truth (left rectified camera to world).
 struct Clip {
@@ -172,7 +175,9 @@ int Run(const std::vector<std::string>& raw) {
               false, ""},
              {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
                                                       "SDF tracker, then fused) or " + kIcpPipeline +
-                              " (point-to-plane ICP between consecutive stereo clouds, then fused)",
+                              " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
+                              kRegistrationPipeline + " (Harris 3D + SHOT + matching + RANSAC, then ICP) or " +
+                              kSparsePipeline + " (Harris 3D keypoints, ICP between the keypoint clouds)",
               true, false, kSdfPipeline},
              {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
              {"frames", "use at most this many frames (0 = all)", true, false, "0"},
@@ -182,7 +187,7 @@ int Run(const std::vector<std::string>& raw) {
              {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
              {"stride", "registration uses every n-th matched pixel in u and v (default 4 SDF tracker, 2 ICP)", true,
               false, ""},
-             {"icp-voxel", "ICP: both clouds voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
+             {"icp-voxel", "ICP (and the keypoint pipelines' clouds): voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
              {"icp-objective", "ICP residual: plane (point-to-plane), symmetric or gicp (plane-to-plane)", true, false,
               "plane"},
              {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
@@ -207,9 +212,10 @@ int Run(const std::vector<std::string>& raw) {
   }
   if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
   const std::string pipeline = args.Get("pipeline");
-  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline)
-    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + " and " +
-                     kIcpPipeline);
+  const bool keypoint = pipeline == kRegistrationPipeline || pipeline == kSparsePipeline;
+  if (pipeline != kSdfPipeline && pipeline != kIcpPipeline && !keypoint)
+    throw UsageError("--pipeline '" + pipeline + "' is not available; this build has " + kSdfPipeline + ", " +
+                     kIcpPipeline + ", " + kRegistrationPipeline + " and " + kSparsePipeline);
   const bool icp = pipeline == kIcpPipeline;
   const bool kitti = args.Has("kitti");
   const long frames_limit = args.GetInt("frames"), threads = args.GetInt("threads");
@@ -245,7 +251,21 @@ int Run(const std::vector<std::string>& raw) {
   if (frames_limit > 0) count = std::min(count, static_cast<size_t>(frames_limit));
   std::optional<stereo::SdfOdometry> sdf_odometry;
   std::optional<stereo::IcpOdometry> icp_odometry;
-  if (icp) {
+  std::optional<stereo::KeypointOdometry> keypoint_odometry;
+  if (keypoint) {
+    stereo::KeypointOdometryConfig kc;
+    kc.mode = pipeline == kSparsePipeline ? stereo::KeypointOdometryMode::kSparseRegistration
+                                          : stereo::KeypointOdometryMode::kRegistration;
+    kc.disparity = config.disparity;
+    kc.fusion = config.fusion;
+    kc.voxel_size_m = config.voxel_size_m;
+    kc.truncation_m = config.truncation_m;
+    kc.max_registration_depth_m = config.max_registration_depth_m;
+    kc.cloud_voxel_m = args.Has("icp-voxel") ? args.GetPositive("icp-voxel") : 2.0 * config.voxel_size_m;
+    if (args.Has("stride")) kc.pixel_stride = config.pixel_stride;
+    kc.num_threads = config.num_threads;
+    keypoint_odometry.emplace(clip.stereo, kc);
+  } else if (icp) {
     stereo::IcpOdometryConfig ic;
     ic.disparity = config.disparity;
     ic.fusion = config.fusion;
@@ -269,7 +289,8 @@ int Run(const std::vector<std::string>& raw) {
   } else {
     sdf_odometry.emplace(clip.stereo, config);
   }
-  const Volume& volume = icp ? icp_odometry->volume() : sdf_odometry->volume();
+  const Volume& volume =
+      keypoint ? keypoint_odometry->volume() : icp ? icp_odometry->volume() : sdf_odometry->volume();
   io::Trajectory trajectory;
   std::ostringstream fom;
   size_t lost = 0;
@@ -282,7 +303,23 @@ int Run(const std::vector<std::string>& raw) {
     JsonObject disparity, registration, fusion, line;
     bool tracked = false;
     Pose T_world_camera = Pose::Identity();
-    if (icp) {
+    if (keypoint) {
+      const stereo::KeypointOdometryFrame f = keypoint_odometry->AddFrame(left, right);
+      seconds_compute += f.seconds_disparity + f.seconds_keypoints + f.seconds_registration + f.seconds_fusion;
+      tracked = f.tracked, T_world_camera = f.T_world_camera;
+      disparity.Add("matched_fraction", f.matched_fraction).Add("seconds", f.seconds_disparity);
+      JsonObject keypoints;
+      keypoints.Add("cloud_points", f.cloud_points).Add("dense_points", f.dense_points).Add("keypoints", f.keypoints)
+          .Add("valid_descriptors", f.valid_descriptors).Add("seconds", f.seconds_keypoints);
+      registration.Add("keypoints", keypoints).Add("matches", f.matches).Add("mean_match_distance", f.mean_match_distance)
+          .Add("ransac_success", f.ransac_success).Add("ransac_inliers", f.ransac_inliers)
+          .Add("ransac_inlier_fraction", f.ransac_inlier_fraction).Add("ransac_rmse_m", f.ransac_rmse_m)
+          .Add("used_fraction", f.used_fraction).Add("mean_plane_distance_m", f.icp.score).Add("rmse_m", f.icp.rmse)
+          .Add("iterations", f.icp.iterations).Add("converged", f.icp.converged)
+          .Add("seconds", f.seconds_registration);
+      fusion.Add("pixels", f.integration.points).Add("voxel_updates", f.integration.voxel_updates)
+          .Add("seconds", f.seconds_fusion);
+    } else if (icp) {
       const stereo::IcpOdometryFrame f = icp_odometry->AddFrame(left, right);
       seconds_compute += f.seconds_disparity + f.seconds_registration + f.seconds_fusion;
       tracked = f.tracked, T_world_camera = f.T_world_camera;

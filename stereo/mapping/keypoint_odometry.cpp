@@ -1,0 +1,209 @@
+#include <voxfuse/stereo/keypoint_odometry.hpp>
+
+#include <voxfuse/core/error.hpp>
+#include <voxfuse/core/normals.hpp>
+#include <voxfuse/registration/cloud_prep.hpp>
+#include <voxfuse/registration/tracking.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+namespace voxfuse::stereo {
+
+namespace {
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+recognition::DescriptorView View(const std::vector<recognition::ShotDescriptor>& d) {
+  recognition::DescriptorView v;
+  v.data = d.empty() ? nullptr : d.front().data();
+  v.count = d.size();
+  v.dim = recognition::kShotSize;
+  return v;
+}
+
+/// Matches model (current) -> scene (previous) descriptors; with `mutual`, only pairs that are each other's
+/// nearest. Ordered by scene index (MatchDescriptors' order), so deterministic.
+std::vector<recognition::Correspondence> MatchShot(const std::vector<recognition::ShotDescriptor>& current,
+                                                   const std::vector<recognition::ShotDescriptor>& previous,
+                                                   const recognition::MatchConfig& config, bool mutual) {
+  std::vector<recognition::Correspondence> forward = recognition::MatchDescriptors(View(current), View(previous), config);
+  if (!mutual) return forward;
+  recognition::MatchConfig one = config;
+  one.max_matches_per_scene = 1;
+  const std::vector<recognition::Correspondence> backward =
+      recognition::MatchDescriptors(View(previous), View(current), one);
+  std::vector<long> nearest_previous(current.size(), -1);
+  for (const auto& c : backward) nearest_previous[c.scene_index] = static_cast<long>(c.model_index);
+  std::vector<recognition::Correspondence> kept;
+  for (const auto& c : forward)
+    if (nearest_previous[c.model_index] == static_cast<long>(c.scene_index)) kept.push_back(c);
+  return kept;
+}
+
+}  // namespace
+
+const char* PipelineName(KeypointOdometryMode mode) {
+  return mode == KeypointOdometryMode::kRegistration ? "RegistrationFromStereo" : "SparseRegistrationFromStereo";
+}
+
+KeypointOdometry::KeypointOdometry(const RectifiedStereo& stereo, const KeypointOdometryConfig& config)
+    : stereo_(stereo), config_(config) {
+  const std::string name = std::string(PipelineName(config.mode)) + ": ";
+  Require(stereo.baseline > 0 && stereo.camera.fx > 0 && stereo.camera.width > 0 && stereo.camera.height > 0,
+          name + "invalid rectified camera (size, focal length and baseline must be positive)");
+  Require(config.voxel_size_m > 0 && config.truncation_m >= config.voxel_size_m,
+          name + "need voxel_size_m > 0 and truncation_m >= voxel_size_m");
+  Require(config.pixel_stride >= 1, name + "pixel_stride must be >= 1");
+  Require(config.max_registration_depth_m > 0, name + "max_registration_depth_m must be positive");
+  Require(config.cloud_voxel_m > 0 && std::isfinite(config.cloud_voxel_m), name + "cloud_voxel_m must be positive");
+  Require(config.min_used_fraction >= 0 && config.min_used_fraction <= 1, name + "min_used_fraction must be in [0, 1]");
+  Require(config.ransac.min_inliers >= 3, name + "ransac.min_inliers must be >= 3");
+  const double r = config.cloud_voxel_m;
+  auto env = [](const char* n, double d) { const char* v = std::getenv(n); return v ? std::atof(v) : d; };  // TEMP
+  config_.harris.threshold = env("KP_THR", config_.harris.threshold);
+  config_.harris.non_max_radius_m = env("KP_NMS", 0) * r;
+  config_.icp.final_correspondence_distance_m = env("KP_FINAL", 0) * r;
+  config_.icp.max_correspondence_distance_m = env("KP_MAX", 0) * r;
+  if (env("KP_OBJ", 0) == 1) config_.icp.plane_objective = PlaneObjective::kSymmetric;
+  if (env("KP_OBJ", 0) == 2) config_.icp.plane_objective = PlaneObjective::kPlaneToPlane;
+  p2p_ = env("KP_P2P", 0) == 1;
+  if (!(config_.harris.radius_m > 0)) config_.harris.radius_m = 2.5 * r;
+  if (!(config_.harris.non_max_radius_m > 0)) config_.harris.non_max_radius_m = 1.5 * r;
+  if (!(config_.shot.support_radius_m > 0)) config_.shot.support_radius_m = 12.0 * r;
+  if (!(config_.ransac.inlier_threshold_m > 0)) config_.ransac.inlier_threshold_m = 2.0 * r;
+  const bool sparse = config.mode == KeypointOdometryMode::kSparseRegistration;
+  if (!(config_.icp.max_correspondence_distance_m > 0))
+    config_.icp.max_correspondence_distance_m = (sparse ? 5.0 : 2.5) * r;
+  if (!(config_.icp.final_correspondence_distance_m > 0))
+    config_.icp.final_correspondence_distance_m = std::min((sparse ? 1.5 : 1.0) * r, config_.icp.max_correspondence_distance_m);
+  if (!(config_.fallback_max_correspondence_m > 0)) config_.fallback_max_correspondence_m = 10.0 * r;
+  config_.ransac.inlier_threshold_m = env("KP_RTHR", 0) * r > 0 ? env("KP_RTHR", 0) * r : config_.ransac.inlier_threshold_m;
+  config_.ransac.min_inliers = static_cast<size_t>(env("KP_RMIN", 8));
+  config_.icp.source_voxel_m = config_.icp.target_voxel_m = 0.0;  // the clouds come downsampled, with normals
+  config_.disparity.num_threads = config.num_threads;
+  config_.fusion.num_threads = config.num_threads;
+  config_.icp.num_threads = config.num_threads;
+  config_.harris.num_threads = config.num_threads;
+  config_.shot.num_threads = config.num_threads;
+  config_.match.num_threads = config.num_threads;
+  config_.ransac.num_threads = config.num_threads;
+  volume_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
+}
+
+KeypointOdometry::~KeypointOdometry() = default;
+
+KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const GreyImage& right) {
+  Require(left.width == stereo_.camera.width && left.height == stereo_.camera.height,
+          std::string(PipelineName(config_.mode)) + ": left image is " + std::to_string(left.width) + "x" +
+              std::to_string(left.height) + ", the camera " + std::to_string(stereo_.camera.width) + "x" +
+              std::to_string(stereo_.camera.height));
+  const bool sparse = config_.mode == KeypointOdometryMode::kSparseRegistration;
+  KeypointOdometryFrame frame;
+  frame.index = frames_;
+  auto t0 = std::chrono::steady_clock::now();
+  const StereoDepthFrame depth =
+      ComputeStereoDepth(left, right, stereo_, config_.disparity, config_.fusion, config_.voxel_size_m, workspace_);
+  frame.matched_fraction = depth.disparity.MatchedFraction();
+  frame.seconds_disparity = Since(t0);
+
+  // The cloud, its normals (PCA over 2.5 r, towards the camera) and the keypoints on it.
+  t0 = std::chrono::steady_clock::now();
+  Keyframe current;
+  {
+    PointCloud cloud;
+    cloud.points = BackProjectDepth(depth.depth, stereo_.camera, config_.pixel_stride, config_.fusion.min_depth_m,
+                                    std::min(config_.max_registration_depth_m, config_.fusion.max_depth_m));
+    frame.cloud_points = cloud.size();
+    current.dense = cloud.empty() ? PointCloud() : VoxelDownsample(cloud, config_.cloud_voxel_m);
+  }
+  frame.dense_points = current.dense.size();
+  if (!current.dense.empty()) {
+    NormalEstimationConfig normals;
+    normals.radius_m = 2.5 * config_.cloud_voxel_m;
+    normals.num_threads = config_.num_threads;
+    EstimateNormals(current.dense, normals, Eigen::Vector3d::Zero());
+    // Points without a plane (NaN normal) would poison the descriptors and ICP planes: drop them.
+    PointCloud kept;
+    for (size_t i = 0; i < current.dense.size(); ++i)
+      if (current.dense.normals[i].allFinite()) {
+        kept.points.push_back(current.dense.points[i]);
+        kept.normals.push_back(current.dense.normals[i]);
+      }
+    current.dense = std::move(kept);
+  }
+  if (current.dense.size() >= 3) {
+    const std::vector<int> indices = recognition::Harris3D(current.dense, config_.harris);
+    for (int i : indices) {
+      current.keypoints.points.push_back(current.dense.points[static_cast<size_t>(i)]);
+      current.keypoints.normals.push_back(current.dense.normals[static_cast<size_t>(i)]);
+    }
+    if (!sparse && !indices.empty()) {
+      recognition::ShotResult shot = recognition::ComputeShot(current.dense, current.keypoints.points, config_.shot);
+      frame.valid_descriptors = static_cast<size_t>(shot.num_valid);
+      current.shot = std::move(shot.descriptors);
+    }
+  }
+  frame.keypoints = current.keypoints.size();
+  frame.seconds_keypoints = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  // T_world_last_ is the pose of previous_; after lost frames the motion is applied once per frame since then.
+  Pose T_predicted = T_world_last_;
+  if (config_.constant_velocity)
+    for (size_t k = 0; k <= lost_since_tracked_; ++k) T_predicted = T_predicted * T_last_previous_;
+  const PointCloud& source = sparse ? current.keypoints : current.dense;
+  const PointCloud& target = sparse ? previous_.keypoints : previous_.dense;
+  if (frames_ == 0 || target.size() < 3 || source.size() < 3) {
+    frame.tracked = frames_ == 0;
+    frame.T_world_camera = T_predicted;
+  } else {
+    Pose T_previous_init = T_world_last_.inverse() * T_predicted;
+    if (!sparse && !current.shot.empty() && !previous_.shot.empty()) {
+      // model = current keypoints, scene = previous ones, so RANSAC's T_scene_model is T_previous_current.
+      const std::vector<recognition::Correspondence> matches =
+          MatchShot(current.shot, previous_.shot, config_.match, config_.mutual_filter);
+      frame.matches = matches.size();
+      double distance = 0;
+      for (const auto& m : matches) distance += std::sqrt(static_cast<double>(m.squared_distance));
+      frame.mean_match_distance = matches.empty() ? 0.0 : distance / static_cast<double>(matches.size());
+      if (matches.size() >= config_.ransac.min_inliers) {
+        const recognition::RansacResult ransac = recognition::EstimatePoseRansac(
+            current.keypoints.points, previous_.keypoints.points, matches, config_.ransac);
+        frame.ransac_inliers = ransac.inliers.size();
+        frame.ransac_inlier_fraction = static_cast<double>(ransac.inliers.size()) / static_cast<double>(matches.size());
+        frame.ransac_rmse_m = ransac.inlier_rmse_m;
+        frame.ransac_success = ransac.success && ransac.inliers.size() >= config_.ransac.min_inliers &&
+                               ransac.T_scene_model.matrix().allFinite();
+        if (frame.ransac_success) T_previous_init = ransac.T_scene_model;
+      }
+    }
+    IcpPointToPlaneConfig icp = config_.icp;
+    if (!sparse && !frame.ransac_success)  // from the prediction: the basin of the dense pipeline's ICP
+      icp.max_correspondence_distance_m = std::max(icp.max_correspondence_distance_m, config_.fallback_max_correspondence_m);
+    frame.icp = p2p_ ? IcpPointToPoint(source, target, T_previous_init, icp) : IcpPointToPlane(source, target, T_previous_init, icp);
+    frame.used_fraction = static_cast<double>(frame.icp.points_used) / static_cast<double>(source.size());
+    frame.tracked = frame.used_fraction >= config_.min_used_fraction && frame.icp.T_target_source.matrix().allFinite();
+    frame.T_world_camera = frame.tracked ? T_world_last_ * frame.icp.T_target_source : T_predicted;
+  }
+  frame.seconds_registration = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  if (frame.tracked) {
+    frame.integration = FuseStereoDepth(*volume_, depth, stereo_, frame.T_world_camera, config_.fusion);
+    if (frames_ > 0 && lost_since_tracked_ == 0) T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
+    T_world_last_ = frame.T_world_camera;
+    previous_ = std::move(current);
+    lost_since_tracked_ = 0;
+  } else {
+    ++lost_since_tracked_;
+  }
+  frame.seconds_fusion = Since(t0);
+  ++frames_;
+  return frame;
+}
+
+}  // namespace voxfuse::stereo
