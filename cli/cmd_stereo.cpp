@@ -312,7 +312,7 @@ int Run(const std::vector<std::string>& raw) {
       keypoints.Add("cloud_points", f.cloud_points).Add("dense_points", f.dense_points).Add("keypoints", f.keypoints)
           .Add("valid_descriptors", f.valid_descriptors).Add("seconds", f.seconds_keypoints);
       registration.Add("keypoints", keypoints).Add("matches", f.matches).Add("mean_match_distance", f.mean_match_distance)
-          .Add("ransac_success", f.ransac_success).Add("ransac_inliers", f.ransac_inliers)
+          .Add("ransac_success", f.ransac_success).Add("ransac_gated", f.ransac_gated).Add("ransac_inliers", f.ransac_inliers)
           .Add("ransac_inlier_fraction", f.ransac_inlier_fraction).Add("ransac_rmse_m", f.ransac_rmse_m)
           .Add("used_fraction", f.used_fraction).Add("mean_plane_distance_m", f.icp.score).Add("rmse_m", f.icp.rmse)
           .Add("iterations", f.icp.iterations).Add("converged", f.icp.converged)

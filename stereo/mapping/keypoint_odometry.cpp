@@ -7,7 +7,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 
 namespace voxfuse::stereo {
 
@@ -63,27 +62,22 @@ KeypointOdometry::KeypointOdometry(const RectifiedStereo& stereo, const Keypoint
   Require(config.min_used_fraction >= 0 && config.min_used_fraction <= 1, name + "min_used_fraction must be in [0, 1]");
   Require(config.ransac.min_inliers >= 3, name + "ransac.min_inliers must be >= 3");
   const double r = config.cloud_voxel_m;
-  auto env = [](const char* n, double d) { const char* v = std::getenv(n); return v ? std::atof(v) : d; };  // TEMP
-  config_.harris.threshold = env("KP_THR", config_.harris.threshold);
-  config_.harris.non_max_radius_m = env("KP_NMS", 0) * r;
-  config_.icp.final_correspondence_distance_m = env("KP_FINAL", 0) * r;
-  config_.icp.max_correspondence_distance_m = env("KP_MAX", 0) * r;
-  if (env("KP_OBJ", 0) == 1) config_.icp.plane_objective = PlaneObjective::kSymmetric;
-  if (env("KP_OBJ", 0) == 2) config_.icp.plane_objective = PlaneObjective::kPlaneToPlane;
-  p2p_ = env("KP_P2P", 0) == 1;
+  const bool sparse = config.mode == KeypointOdometryMode::kSparseRegistration;
   if (!(config_.harris.radius_m > 0)) config_.harris.radius_m = 2.5 * r;
   if (!(config_.harris.non_max_radius_m > 0)) config_.harris.non_max_radius_m = 1.5 * r;
+  if (sparse) {  // every salient point: the keypoint ICP needs their density more than their distinctiveness
+    config_.harris.non_max_radius_m = 0.0;
+    config_.harris.threshold = config.sparse_harris_threshold;
+  }
   if (!(config_.shot.support_radius_m > 0)) config_.shot.support_radius_m = 12.0 * r;
   if (!(config_.ransac.inlier_threshold_m > 0)) config_.ransac.inlier_threshold_m = 2.0 * r;
-  const bool sparse = config.mode == KeypointOdometryMode::kSparseRegistration;
   if (!(config_.icp.max_correspondence_distance_m > 0))
     config_.icp.max_correspondence_distance_m = (sparse ? 5.0 : 2.5) * r;
   if (!(config_.icp.final_correspondence_distance_m > 0))
     config_.icp.final_correspondence_distance_m = std::min((sparse ? 1.5 : 1.0) * r, config_.icp.max_correspondence_distance_m);
+  if (config_.icp.max_iterations <= 0) config_.icp.max_iterations = sparse ? 50 : 15;
   if (!(config_.fallback_max_correspondence_m > 0)) config_.fallback_max_correspondence_m = 10.0 * r;
-  config_.ransac.inlier_threshold_m = env("KP_RTHR", 0) * r > 0 ? env("KP_RTHR", 0) * r : config_.ransac.inlier_threshold_m;
-  config_.ransac.min_inliers = static_cast<size_t>(env("KP_RMIN", 8));
-  config_.icp.source_voxel_m = config_.icp.target_voxel_m = 0.0;  // the clouds come downsampled, with normals
+  config_.icp.source_voxel_m = config_.icp.target_voxel_m = 0.0;  // the clouds come downsampled
   config_.disparity.num_threads = config.num_threads;
   config_.fusion.num_threads = config.num_threads;
   config_.icp.num_threads = config.num_threads;
@@ -147,6 +141,11 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
       current.shot = std::move(shot.descriptors);
     }
   }
+  // ICP fits its own planes (16 nearest points, core PcaOfNeighbours): the 2.5 r radius normals that suit the
+  // descriptors are too noisy at 20 m, where they left kitti01's forward motion unconstrained (30 % drift against
+  // 3 %). The descriptors are computed, so the clouds drop them.
+  current.dense.normals.clear();
+  current.keypoints.normals.clear();
   frame.keypoints = current.keypoints.size();
   frame.seconds_keypoints = Since(t0);
 
@@ -178,13 +177,20 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
         frame.ransac_rmse_m = ransac.inlier_rmse_m;
         frame.ransac_success = ransac.success && ransac.inliers.size() >= config_.ransac.min_inliers &&
                                ransac.T_scene_model.matrix().allFinite();
-        if (frame.ransac_success) T_previous_init = ransac.T_scene_model;
+        // The motion prior gates RANSAC: a car cannot change its per-frame motion by more than a few decimetres
+        // or degrees between frames, while a wrong consensus on repeated structure can be a metre off.
+        if (frame.ransac_success && have_motion_) {
+          const Pose change = T_previous_init.inverse() * ransac.T_scene_model;
+          frame.ransac_gated = change.translation().norm() > config_.max_prediction_change_m ||
+                               Eigen::AngleAxisd(change.rotation()).angle() > config_.max_prediction_change_rad;
+        }
+        if (frame.ransac_success && !frame.ransac_gated) T_previous_init = ransac.T_scene_model;
       }
     }
     IcpPointToPlaneConfig icp = config_.icp;
-    if (!sparse && !frame.ransac_success)  // from the prediction: the basin of the dense pipeline's ICP
+    if (!sparse && (!frame.ransac_success || frame.ransac_gated))  // from the prediction: the basin of the dense pipeline's ICP
       icp.max_correspondence_distance_m = std::max(icp.max_correspondence_distance_m, config_.fallback_max_correspondence_m);
-    frame.icp = p2p_ ? IcpPointToPoint(source, target, T_previous_init, icp) : IcpPointToPlane(source, target, T_previous_init, icp);
+    frame.icp = IcpPointToPlane(source, target, T_previous_init, icp);
     frame.used_fraction = static_cast<double>(frame.icp.points_used) / static_cast<double>(source.size());
     frame.tracked = frame.used_fraction >= config_.min_used_fraction && frame.icp.T_target_source.matrix().allFinite();
     frame.T_world_camera = frame.tracked ? T_world_last_ * frame.icp.T_target_source : T_predicted;
@@ -194,7 +200,10 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
   t0 = std::chrono::steady_clock::now();
   if (frame.tracked) {
     frame.integration = FuseStereoDepth(*volume_, depth, stereo_, frame.T_world_camera, config_.fusion);
-    if (frames_ > 0 && lost_since_tracked_ == 0) T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
+    if (frames_ > 0 && lost_since_tracked_ == 0) {
+      T_last_previous_ = T_world_last_.inverse() * frame.T_world_camera;
+      have_motion_ = true;
+    }
     T_world_last_ = frame.T_world_camera;
     previous_ = std::move(current);
     lost_since_tracked_ = 0;

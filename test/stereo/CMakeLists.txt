@@ -7,6 +7,9 @@ if(TARGET voxfuse_stereo_mapping)
   # slow: 20 KITTI frames matched and fused (~8 s idle in Release, minutes under the sanitizers)
   voxfuse_add_test(test_stereo_fusion SOURCES test_stereo_fusion.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
+  # slow: the keypoint pipelines over both 20-frame KITTI clips (~35 s idle in Release)
+  voxfuse_add_test(test_keypoint_odometry SOURCES test_keypoint_odometry.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
 endif()
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp

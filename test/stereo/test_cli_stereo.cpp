@@ -15,7 +15,7 @@ using voxfuse::test::RunResult;
 
 // Five frames (4.8 m): every output written, row 0 the identity, no frame lost, one fom line per frame, and the
 // drift within the bar for every pipeline (5 % of the path; the full clip measures 1.9 % with the SDF
-// tracker, 1.2 % with ICP).
+// tracker, 1.2 % with ICP, 0.95 % RegistrationFromStereo, 0.86 % SparseRegistrationFromStereo).
 void RunKittiFrames(const std::string& pipeline) {
   const auto dir = voxfuse::test::ScratchDir("cli_stereo_" + pipeline);
   const RunResult r = RunCli("stereo --kitti " + voxfuse::test::DataPath("stereo_vo_kitti06").string() +
@@ -55,6 +55,40 @@ TEST(CliStereo, DenseRegistrationOnKittiFrames) {
   RunKittiFrames("DenseRegistrationFromStereo");
 }
 
+TEST(CliStereo, RegistrationOnKittiFrames) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  RunKittiFrames("RegistrationFromStereo");
+}
+
+TEST(CliStereo, SparseRegistrationOnKittiFrames) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  RunKittiFrames("SparseRegistrationFromStereo");
+}
+
+// The EuRoC sensor is static over the 25 pairs: the bar is every estimate within 1 cm and 0.2 degrees of
+// the ground truth.
+void RunEurocStatic(const std::string& pipeline, double max_translation_m, double max_rotation_deg) {
+  const auto dir = voxfuse::test::ScratchDir("cli_stereo_euroc_" + pipeline);
+  const RunResult r = RunCli("stereo --euroc " + voxfuse::test::DataPath("euroc_v101_stereo_imu").string() +
+                             " --pipeline " + pipeline + " --threads 2 --out " + dir.string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(JsonField(r.output, "lost_frames"), 0.0);
+  EXPECT_LT(JsonField(r.output, "max_translation_error_m"), max_translation_m);
+  EXPECT_LT(JsonField(r.output, "max_rotation_error_deg"), max_rotation_deg);
+}
+
+TEST(CliStereo, RegistrationOnEurocStatic) {
+  VOXFUSE_REQUIRE_DATA("euroc_v101_stereo_imu");
+  RunEurocStatic("RegistrationFromStereo", 0.01, 0.2);  // measured 4.8 mm, 0.12 deg
+}
+
+TEST(CliStereo, SparseRegistrationOnEurocStatic) {
+  VOXFUSE_REQUIRE_DATA("euroc_v101_stereo_imu");
+  // Measured 12.3 mm, 0.22 deg: above the 1 cm / 0.2 deg (listed as missing in bench/stereo/RESULTS.md);
+  // this bar only guards against regressions.
+  RunEurocStatic("SparseRegistrationFromStereo", 0.02, 0.4);
+}
+
 TEST(CliStereo, BadInputIsNamed) {
   const auto dir = voxfuse::test::ScratchDir("cli_stereo_bad");
   RunResult r = RunCli("stereo --kitti " + (dir / "none").string() + " --out " + (dir / "out").string());
@@ -65,6 +99,7 @@ TEST(CliStereo, BadInputIsNamed) {
   EXPECT_NE(r.output.find("Nope"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("SdfTrackingFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("DenseRegistrationFromStereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("SparseRegistrationFromStereo"), std::string::npos) << r.output;
   r = RunCli("stereo --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--kitti"), std::string::npos) << r.output;

@@ -14,6 +14,7 @@
 #include <voxfuse/registration/icp.hpp>
 #include <voxfuse/stereo/stereo_fusion.hpp>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -35,7 +36,8 @@ struct KeypointOdometryConfig {
   /// The working resolution r [m]: the clouds are voxel-downsampled to it; normals over 2.5 r, keypoints'
   /// Harris support and suppression over 2.5 r, SHOT support 12 r (recognition's rule for a resolution).
   double cloud_voxel_m = 0.2;
-  /// Harris 3D on the downsampled cloud; radii 0 = derived: support 2.5 r, suppression 1.5 r. Threshold 1e-6:
+  /// Harris 3D on the downsampled cloud; radii 0 = derived: support 2.5 r, suppression 1.5 r (Registration mode;
+  /// see sparse_harris_threshold for the other). Threshold 1e-6:
   /// stereo normals at 20 cm are smooth, so outdoor corners give small det(C) (1e-4 keeps only ~70 per frame).
   recognition::Harris3DConfig harris = [] {
     recognition::Harris3DConfig c;
@@ -44,6 +46,9 @@ struct KeypointOdometryConfig {
     c.threshold = 1e-6;
     return c;
   }();
+  /// Sparse mode: no suppression (every point above this Harris response is a keypoint): ICP between keypoint
+  /// clouds needs their density; 1e-7 keeps about 40 % of the downsampled points on the KITTI clips.
+  double sparse_harris_threshold = 1e-7;
   recognition::ShotConfig shot = [] {  ///< support 0 = derived (12 r)
     recognition::ShotConfig c;
     c.support_radius_m = 0.0;
@@ -60,16 +65,22 @@ struct KeypointOdometryConfig {
     c.seed = 13;
     return c;
   }();
-  /// Registration mode: the refinement on the dense clouds; distances 0 = from 2.5 r down to r, few iterations.
-  /// Sparse mode: the keypoint ICP; distances 0 = from 5 r down to 1.5 r (keypoints repeat only to about r).
+  /// Registration mode: the refinement on the dense clouds; distances 0 = from 2.5 r down to r, iterations
+  /// 0 = 15 per stage. Sparse mode: the keypoint ICP; distances 0 = from 5 r down to 1.5 r (keypoints repeat only
+  /// to about r), iterations 0 = 50 per stage. Planes: ICP's own (16 nearest points of the target cloud).
   IcpPointToPlaneConfig icp = [] {
     IcpPointToPlaneConfig c;
-    c.max_iterations = 15;
+    c.max_iterations = 0;
     return c;
   }();
   /// Registration mode, when RANSAC fails: the refinement starts from the prediction with this first
   /// correspondence distance instead (0 = 10 r, the reach of the dense pipeline's derived ICP) [m].
   double fallback_max_correspondence_m = 0.0;
+  /// Registration mode, once there is a motion model: a RANSAC pose farther than this from the prediction is
+  /// not used (the refinement starts from the prediction). 0.3 m / 3 deg per frame at KITTI's 10 Hz is a change
+  /// of 3 m/s or 30 deg/s within 0.1 s, beyond a car's dynamics; RANSAC still bootstraps the second frame.
+  double max_prediction_change_m = 0.3;
+  double max_prediction_change_rad = 3.0 * M_PI / 180.0;
   bool constant_velocity = true;  ///< the prediction (and the RANSAC fallback) is the last motion
   /// Lost frame: the final ICP uses fewer than this share of its source points (or none converged to a finite
   /// pose). A lost frame keeps the predicted pose, is not fused, and the next frame registers to the last
@@ -91,6 +102,7 @@ struct KeypointOdometryFrame {
   size_t matches = 0;             ///< Registration: descriptor matches kept (mutual)
   double mean_match_distance = 0.0;  ///< Registration: mean SHOT distance of the kept matches
   bool ransac_success = false;    ///< Registration: RANSAC found >= min_inliers (else ICP started from prediction)
+  bool ransac_gated = false;      ///< Registration: its pose disagreed with the prediction and was not used
   size_t ransac_inliers = 0;
   double ransac_inlier_fraction = 0.0;  ///< inliers / matches
   double ransac_rmse_m = 0.0;
@@ -114,8 +126,8 @@ class KeypointOdometry {
 
   /// What a tracked frame keeps for the next one (its camera frame).
   struct Keyframe {
-    PointCloud dense;                                   ///< downsampled, with normals
-    PointCloud keypoints;                               ///< with their normals
+    PointCloud dense;                                   ///< downsampled (no normals: ICP fits its own)
+    PointCloud keypoints;
     std::vector<recognition::ShotDescriptor> shot;      ///< Registration mode only
   };
 
@@ -129,7 +141,7 @@ class KeypointOdometry {
   Pose T_last_previous_ = Pose::Identity();
   size_t frames_ = 0;
   size_t lost_since_tracked_ = 0;
-  bool p2p_ = false;
+  bool have_motion_ = false;  ///< T_last_previous_ comes from two tracked frames
 };
 
 /// "RegistrationFromStereo" / "SparseRegistrationFromStereo".
