@@ -47,7 +47,7 @@ struct KeypointOdometryConfig {
     return c;
   }();
   /// Sparse mode: no suppression (every point above this Harris response is a keypoint): ICP between keypoint
-  /// clouds needs their density; 1e-7 keeps about 40 % of the downsampled points on the KITTI clips.
+  /// clouds needs their density; 1e-7 keeps ~60-80 % of the 20 cm points on the KITTI clips (all but planes).
   double sparse_harris_threshold = 1e-7;
   recognition::ShotConfig shot = [] {  ///< support 0 = derived (12 r)
     recognition::ShotConfig c;
