@@ -120,7 +120,7 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
     normals.radius_m = 2.5 * config_.cloud_voxel_m;
     normals.num_threads = config_.num_threads;
     EstimateNormals(current.dense, normals, Eigen::Vector3d::Zero());
-    // Points without a plane (NaN normal) would poison the descriptors and ICP planes: drop them.
+    // Points without a plane (NaN normal) would poison Harris and SHOT: drop them.
     PointCloud kept;
     for (size_t i = 0; i < current.dense.size(); ++i)
       if (current.dense.normals[i].allFinite()) {
@@ -188,7 +188,8 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
       }
     }
     IcpPointToPlaneConfig icp = config_.icp;
-    if (!sparse && (!frame.ransac_success || frame.ransac_gated))  // from the prediction: the basin of the dense pipeline's ICP
+    // From the prediction the refinement needs the reach of the dense pipeline's derived ICP.
+    if (!sparse && (!frame.ransac_success || frame.ransac_gated))
       icp.max_correspondence_distance_m = std::max(icp.max_correspondence_distance_m, config_.fallback_max_correspondence_m);
     frame.icp = IcpPointToPlane(source, target, T_previous_init, icp);
     frame.used_fraction = static_cast<double>(frame.icp.points_used) / static_cast<double>(source.size());
