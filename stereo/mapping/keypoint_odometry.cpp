@@ -29,7 +29,8 @@ recognition::DescriptorView View(const std::vector<recognition::ShotDescriptor>&
 std::vector<recognition::Correspondence> MatchShot(const std::vector<recognition::ShotDescriptor>& current,
                                                    const std::vector<recognition::ShotDescriptor>& previous,
                                                    const recognition::MatchConfig& config, bool mutual) {
-  std::vector<recognition::Correspondence> forward = recognition::MatchDescriptors(View(current), View(previous), config);
+  std::vector<recognition::Correspondence> forward =
+      recognition::MatchDescriptors(View(current), View(previous), config);
   if (!mutual) return forward;
   recognition::MatchConfig one = config;
   one.max_matches_per_scene = 1;
@@ -74,7 +75,8 @@ KeypointOdometry::KeypointOdometry(const RectifiedStereo& stereo, const Keypoint
   if (!(config_.icp.max_correspondence_distance_m > 0))
     config_.icp.max_correspondence_distance_m = (sparse ? 5.0 : 2.5) * r;
   if (!(config_.icp.final_correspondence_distance_m > 0))
-    config_.icp.final_correspondence_distance_m = std::min((sparse ? 1.5 : 1.0) * r, config_.icp.max_correspondence_distance_m);
+    config_.icp.final_correspondence_distance_m =
+        std::min((sparse ? 1.5 : 1.0) * r, config_.icp.max_correspondence_distance_m);
   if (config_.icp.max_iterations <= 0) config_.icp.max_iterations = sparse ? 50 : 15;
   if (!(config_.fallback_max_correspondence_m > 0)) config_.fallback_max_correspondence_m = 10.0 * r;
   config_.icp.source_voxel_m = config_.icp.target_voxel_m = 0.0;  // the clouds come downsampled
@@ -190,7 +192,8 @@ KeypointOdometryFrame KeypointOdometry::AddFrame(const GreyImage& left, const Gr
     IcpPointToPlaneConfig icp = config_.icp;
     // From the prediction the refinement needs the reach of the dense pipeline's derived ICP.
     if (!sparse && (!frame.ransac_success || frame.ransac_gated))
-      icp.max_correspondence_distance_m = std::max(icp.max_correspondence_distance_m, config_.fallback_max_correspondence_m);
+      icp.max_correspondence_distance_m =
+          std::max(icp.max_correspondence_distance_m, config_.fallback_max_correspondence_m);
     frame.icp = IcpPointToPlane(source, target, T_previous_init, icp);
     frame.used_fraction = static_cast<double>(frame.icp.points_used) / static_cast<double>(source.size());
     frame.tracked = frame.used_fraction >= config_.min_used_fraction && frame.icp.T_target_source.matrix().allFinite();
