@@ -13,6 +13,9 @@ if(TARGET voxfuse_stereo_mapping)
   # FeatureOdometry on synthetic pairs (tracked, lost, refused settings), fast
   voxfuse_add_test(test_feature_odometry SOURCES test_feature_odometry.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
+  # slow: the keypoint pipelines over both 20-frame KITTI clips (~35 s idle in Release)
+  voxfuse_add_test(test_keypoint_odometry SOURCES test_keypoint_odometry.cpp
+    DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core LABELS slow)
 endif()
 if(TARGET voxfuse)
   voxfuse_add_test(test_cli_disparity SOURCES test_cli_disparity.cpp
