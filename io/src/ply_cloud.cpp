@@ -39,13 +39,6 @@ PointCloudRead ReadPly(const fs::path& file) {
   result.info.width = static_cast<int>(vertex->count);
   const bool normals = !data.scalars[3].empty() && !data.scalars[4].empty() && !data.scalars[5].empty();
   const bool colors = !data.scalars[6].empty() && !data.scalars[7].empty() && !data.scalars[8].empty();
-  // Every property read below must hold one value per vertex (a malformed header can leave one short).
-  for (int k = 0; k < 9; ++k) {
-    const bool used = k < 3 || (k < 6 ? normals : colors);
-    if (used && data.scalars[k].size() < vertex->count)
-      Fail(file, "vertex property data holds " + std::to_string(data.scalars[k].size()) + " values for " +
-                     std::to_string(vertex->count) + " vertices");
-  }
   PointCloud& cloud = result.cloud;
   cloud.points.reserve(vertex->count);
   for (size_t i = 0; i < vertex->count; ++i) {

@@ -126,7 +126,10 @@ std::vector<PlyElementData> ReadPlyBody(const std::string& bytes, const PlyHeade
       d.scalar_types.resize(req.scalars.size());
       for (size_t s = 0; s < req.scalars.size(); ++s) {
         const int p = e.Find(req.scalars[s]);
-        if (p >= 0 && !e.properties[p].is_list) {
+        // A list where a scalar belongs would leave the column short of the element count.
+        if (p >= 0 && e.properties[p].is_list)
+          Fail(file, "PLY property '" + req.scalars[s] + "' of element '" + e.name + "' is a list, expected a scalar");
+        if (p >= 0) {
           column[p] = static_cast<int>(s);
           d.scalars[s].resize(e.count);
           d.scalar_types[s] = e.properties[p].type;
@@ -134,7 +137,8 @@ std::vector<PlyElementData> ReadPlyBody(const std::string& bytes, const PlyHeade
       }
       if (!req.list.empty()) {
         list_property = e.Find(req.list);
-        if (list_property >= 0 && !e.properties[list_property].is_list) list_property = -1;
+        if (list_property >= 0 && !e.properties[list_property].is_list)
+          Fail(file, "PLY property '" + req.list + "' of element '" + e.name + "' is a scalar, expected a list");
         if (list_property >= 0) d.list_offsets.assign(1, 0);
       }
     } else if (!ascii && fixed_size) {
