@@ -31,7 +31,8 @@ LazSymbolModel::LazSymbolModel(std::uint32_t n, Build) : symbols(n), last_symbol
     table_size = 1u << table_bits;
     table_shift = kSymLengthShift - table_bits;
   }
-  store_.assign(2 * static_cast<size_t>(n) + (table_size != 0 ? table_size + 2 : 0), 0);
+  // kTableRun spare entries: Update's unconditional stores may run past the last one.
+  store_.assign(2 * static_cast<size_t>(n) + (table_size != 0 ? table_size + 2 + kTableRun : 0), 0);
   Point();
   for (std::uint32_t k = 0; k < n; ++k) symbol_count[k] = 1;
   total_count = 0;
@@ -79,16 +80,27 @@ void LazSymbolModel::Update() {
     for (std::uint32_t k = 0; k < symbols; ++k) total_count += (symbol_count[k] = (symbol_count[k] + 1) >> 1);
   }
   const std::uint32_t scale = 0x80000000u / total_count;
-  std::uint32_t sum = 0, s = 0;
-  for (std::uint32_t k = 0; k < symbols; ++k) {
-    distribution[k] = (scale * sum) >> (31 - kSymLengthShift);
-    sum += symbol_count[k];
-    if (table_size != 0) {
-      const std::uint32_t w = distribution[k] >> table_shift;
-      while (s < w) decoder_table[++s] = k - 1;
+  std::uint32_t sum = 0;
+  if (table_size == 0) {
+    for (std::uint32_t k = 0; k < symbols; ++k) {
+      distribution[k] = (scale * sum) >> (31 - kSymLengthShift);
+      sum += symbol_count[k];
     }
-  }
-  if (table_size != 0) {
+  } else {
+    // decoder_table[s] = (the first k whose distribution >> table_shift reaches s) - 1. Each symbol stores its
+    // index into the next kTableRun entries unconditionally (entries past its own run are overwritten by the
+    // symbols that own them, which come later), so only runs longer than kTableRun take the loop.
+    std::uint32_t s = 0;
+    for (std::uint32_t k = 0; k < symbols; ++k) {
+      const std::uint32_t d = (scale * sum) >> (31 - kSymLengthShift);
+      distribution[k] = d;
+      sum += symbol_count[k];
+      const std::uint32_t w = d >> table_shift, v = k - 1;
+      for (std::uint32_t i = 1; i <= kTableRun; ++i) decoder_table[s + i] = v;
+      if (w > s + kTableRun)
+        for (std::uint32_t i = s + kTableRun + 1; i <= w; ++i) decoder_table[i] = v;
+      s = w;  // distribution is non-decreasing
+    }
     decoder_table[0] = 0;
     while (s <= table_size) decoder_table[++s] = symbols - 1;
   }

@@ -43,13 +43,15 @@ class LazSymbolModel {
   LazSymbolModel(LazSymbolModel&&) noexcept = default;  // the buffer moves, so the array pointers stay valid
   LazSymbolModel& operator=(LazSymbolModel&&) noexcept = default;
   void Update();
+  /// Decoder-table entries Update writes per symbol without a loop.
+  static constexpr std::uint32_t kTableRun = 4;
 
   std::uint32_t symbols = 0, last_symbol = 0;
   std::uint32_t table_size = 0, table_shift = 0;
   std::uint32_t total_count = 0, update_cycle = 0, symbols_until_update = 0;
   std::uint32_t* distribution = nullptr;   ///< [symbols]
   std::uint32_t* symbol_count = nullptr;   ///< [symbols]
-  std::uint32_t* decoder_table = nullptr;  ///< [table_size + 2], null without a table
+  std::uint32_t* decoder_table = nullptr;  ///< [table_size + 2 (+ kTableRun spare)], null without a table
 
  private:
   struct Build {};
