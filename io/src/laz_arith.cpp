@@ -41,17 +41,20 @@ LazSymbolModel::LazSymbolModel(std::uint32_t n, Build) : symbols(n), last_symbol
   symbols_until_update = update_cycle = (n + 6) >> 1;
 }
 
-LazSymbolModel::LazSymbolModel(std::uint32_t n) {
+LazSymbolModel::LazSymbolModel(std::uint32_t n) { *this = Prototype(n); }
+
+const LazSymbolModel& LazSymbolModel::Prototype(std::uint32_t n) {
   // Per-thread prototypes by symbol count (LAZ uses a handful of sizes): no locking, built once per thread.
   constexpr std::uint32_t kCached = 1024;
-  if (n >= kCached) {
-    *this = LazSymbolModel(n, Build{});
-    return;
-  }
   thread_local std::vector<std::unique_ptr<LazSymbolModel>> prototypes(kCached);
+  thread_local std::unique_ptr<LazSymbolModel> large;  // sizes LAZ never uses, built on each request
+  if (n >= kCached) {
+    large.reset(new LazSymbolModel(n, Build{}));
+    return *large;
+  }
   auto& proto = prototypes[n];
   if (!proto) proto.reset(new LazSymbolModel(n, Build{}));
-  *this = *proto;
+  return *proto;
 }
 
 LazSymbolModel& LazSymbolModel::operator=(const LazSymbolModel& o) {
@@ -121,15 +124,16 @@ LazIntegerDecoder::LazIntegerDecoder(std::uint32_t bits, std::uint32_t contexts,
     corr_range_ = 0;
     corr_min_ = INT32_MIN;
   }
-  Reset();
+  m_bits_.assign(contexts_, LazSymbolModel(LazSymbolModel::Unset{}));
+  bits_live_.assign(contexts_, 0);
+  m_corrector_.assign(corr_bits_, LazSymbolModel(LazSymbolModel::Unset{}));
+  corrector_live_.assign(corr_bits_, 0);
 }
 
 void LazIntegerDecoder::Reset() {
-  m_bits_.clear();
-  m_bits_.resize(contexts_);
+  std::fill(bits_live_.begin(), bits_live_.end(), static_cast<unsigned char>(0));
   m_corrector0_ = LazBitModel{};
-  m_corrector_.clear();
-  m_corrector_.resize(corr_bits_);
+  std::fill(corrector_live_.begin(), corrector_live_.end(), static_cast<unsigned char>(0));
   k_ = 0;
 }
 

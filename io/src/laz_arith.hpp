@@ -43,6 +43,13 @@ class LazSymbolModel {
   LazSymbolModel(LazSymbolModel&&) noexcept = default;  // the buffer moves, so the array pointers stay valid
   LazSymbolModel& operator=(LazSymbolModel&&) noexcept = default;
   void Update();
+  /// Back to the fresh state of a model of `symbols` symbols, reusing the buffer (no allocation).
+  void Reset() { *this = Prototype(symbols); }
+  /// The fresh model of `symbols` symbols (a per-thread cache).
+  static const LazSymbolModel& Prototype(std::uint32_t symbols);
+  /// A placeholder without storage, to be assigned a Prototype() before use.
+  struct Unset {};
+  explicit LazSymbolModel(Unset) {}
   /// Decoder-table entries Update writes per symbol without a loop.
   static constexpr std::uint32_t kTableRun = 4;
 
@@ -151,32 +158,47 @@ class LazIntegerDecoder {
   std::uint32_t k_ = 0;
   // Models are created on first use: a model's state depends only on its own history, so this equals LAZ's
   // creating them all up front, and spares building ~50 unused models per chunk.
+  // Reset() only marks them stale, so a decoder reused for the next chunk keeps its buffers.
   LazSymbolModel& BitsModel(std::uint32_t context) {
-    if (!m_bits_[context]) m_bits_[context] = std::make_unique<LazSymbolModel>(corr_bits_ + 1);
-    return *m_bits_[context];
+    if (!bits_live_[context]) {
+      m_bits_[context] = LazSymbolModel::Prototype(corr_bits_ + 1);
+      bits_live_[context] = 1;
+    }
+    return m_bits_[context];
   }
   LazSymbolModel& CorrectorModel(std::uint32_t k) {
-    if (!m_corrector_[k - 1])
-      m_corrector_[k - 1] = std::make_unique<LazSymbolModel>(1u << (k <= bits_high_ ? k : bits_high_));
-    return *m_corrector_[k - 1];
+    if (!corrector_live_[k - 1]) {
+      m_corrector_[k - 1] = LazSymbolModel::Prototype(1u << (k <= bits_high_ ? k : bits_high_));
+      corrector_live_[k - 1] = 1;
+    }
+    return m_corrector_[k - 1];
   }
-  std::vector<std::unique_ptr<LazSymbolModel>> m_bits_;
+  std::vector<LazSymbolModel> m_bits_;
+  std::vector<unsigned char> bits_live_;
   LazBitModel m_corrector0_;
-  std::vector<std::unique_ptr<LazSymbolModel>> m_corrector_;  ///< index k-1 for k = 1..corr_bits
+  std::vector<LazSymbolModel> m_corrector_;  ///< index k-1 for k = 1..corr_bits
+  std::vector<unsigned char> corrector_live_;
 };
 
 /// Per-context symbol models created on first use, as LAZ creates them (a fresh model's state is part of the
 /// format, so this only saves building models for contexts a chunk never visits).
+/// Reset() marks them all stale and keeps their buffers, for a decoder reused across chunks.
 class LazLazyModels {
  public:
-  LazLazyModels(size_t contexts, std::uint32_t symbols) : models_(contexts), symbols_(symbols) {}
+  LazLazyModels(size_t contexts, std::uint32_t symbols)
+      : models_(contexts, LazSymbolModel(LazSymbolModel::Unset{})), live_(contexts, 0), symbols_(symbols) {}
   LazSymbolModel& operator[](size_t i) {
-    if (!models_[i]) models_[i] = std::make_unique<LazSymbolModel>(symbols_);
-    return *models_[i];
+    if (!live_[i]) {
+      models_[i] = LazSymbolModel::Prototype(symbols_);
+      live_[i] = 1;
+    }
+    return models_[i];
   }
+  void Reset() { std::fill(live_.begin(), live_.end(), static_cast<unsigned char>(0)); }
 
  private:
-  std::vector<std::unique_ptr<LazSymbolModel>> models_;
+  std::vector<LazSymbolModel> models_;
+  std::vector<unsigned char> live_;
   std::uint32_t symbols_;
 };
 

@@ -2,7 +2,9 @@
 // stream in which every item of every following point is coded against the previous point (item versions 2).
 #include "laz_chunk.hpp"
 
+#include <algorithm>
 #include <cstring>
+#include <iterator>
 #include <optional>
 
 namespace voxfuse::io::detail {
@@ -34,9 +36,25 @@ void Put(unsigned char* p, T v) {
 // POINT10 v2: x y z (int32), intensity, return byte, classification, scan angle rank, user data, point source.
 class Point10 {
  public:
-  explicit Point10(const unsigned char* first) {
+  explicit Point10(const unsigned char* first) { Reset(first); }
+  /// The state at the start of a chunk whose first record is `first`, reusing the models' buffers.
+  void Reset(const unsigned char* first) {
     std::memcpy(last_, first, 20);
     Put<std::uint16_t>(last_ + 12, 0);
+    std::fill(std::begin(last_intensity_), std::end(last_intensity_), static_cast<std::uint16_t>(0));
+    std::fill(std::begin(last_height_), std::end(last_height_), 0);
+    std::fill(std::begin(median_x_), std::end(median_x_), LazMedian5{});
+    std::fill(std::begin(median_y_), std::end(median_y_), LazMedian5{});
+    m_changed_.Reset();
+    ic_intensity_.Reset();
+    for (auto& m : m_scan_angle_) m.Reset();
+    ic_source_.Reset();
+    m_bit_byte_.Reset();
+    m_classification_.Reset();
+    m_user_data_.Reset();
+    ic_dx_.Reset();
+    ic_dy_.Reset();
+    ic_z_.Reset();
   }
 
   void Read(LazDecoder& dec, unsigned char* out) {
@@ -107,7 +125,17 @@ class GpsTime11 {
   static constexpr int kMultiCodeFull = kMulti - kMultiMinus + 2;   // 512
   static constexpr int kMultiTotal = kMulti - kMultiMinus + 6;      // 516
 
-  explicit GpsTime11(const unsigned char* first) { std::memcpy(&last_time_[0], first, 8); }
+  explicit GpsTime11(const unsigned char* first) { Reset(first); }
+  void Reset(const unsigned char* first) {
+    last_ = next_ = 0;
+    std::fill(std::begin(last_time_), std::end(last_time_), 0);
+    std::memcpy(&last_time_[0], first, 8);
+    std::fill(std::begin(last_diff_), std::end(last_diff_), 0);
+    std::fill(std::begin(extreme_), std::end(extreme_), 0);
+    m_multi_.Reset();
+    m_0diff_.Reset();
+    ic_.Reset();
+  }
 
   void Read(LazDecoder& dec, unsigned char* out) {
     for (;;) {
@@ -196,7 +224,12 @@ class GpsTime11 {
 // predicted from red's change.
 class Rgb12 {
  public:
-  explicit Rgb12(const unsigned char* first) { std::memcpy(last_, first, 6); }
+  explicit Rgb12(const unsigned char* first) { Reset(first); }
+  void Reset(const unsigned char* first) {
+    std::memcpy(last_, first, 6);
+    m_byte_used_.Reset();
+    for (auto& m : m_diff_) m.Reset();
+  }
 
   void Read(LazDecoder& dec, unsigned char* out) {
     const std::uint32_t sym = dec.DecodeSymbol(m_byte_used_);
@@ -254,17 +287,13 @@ class Bytes {
   std::vector<LazSymbolModel> m_;
 };
 
-// The points after the first, items in LASzip's record order POINT10 [GPSTIME11] [RGB12] [BYTE].
+// The points after the first, items in LASzip's record order POINT10 [GPSTIME11] [RGB12] [BYTE]. Not inlined
+// into its caller: the item decoders are thread_locals there, whose addresses GCC would recompute (a call into
+// the dynamic linker from a shared library) at every use instead of keeping them in registers.
 template <bool kGps, bool kRgb>
-void DecodeRest(LazDecoder& dec, size_t count, size_t record, size_t extra, unsigned char* out) {
+__attribute__((noinline)) void DecodeLoop(LazDecoder& dec, size_t count, size_t record, Point10& point,
+                                          GpsTime11* gps, Rgb12* rgb, Bytes* bytes, unsigned char* out) {
   constexpr size_t kRgbAt = kGps ? 28 : 20, kBytesAt = 20 + (kGps ? 8 : 0) + (kRgb ? 6 : 0);
-  Point10 point(out);
-  std::optional<GpsTime11> gps;
-  std::optional<Rgb12> rgb;
-  std::optional<Bytes> bytes;
-  if (kGps) gps.emplace(out + 20);
-  if (kRgb) rgb.emplace(out + kRgbAt);
-  if (extra > 0) bytes.emplace(out + kBytesAt, extra);
   for (size_t p = 1; p < count; ++p) {
     unsigned char* r = out + p * record;
     point.Read(dec, r);
@@ -272,6 +301,29 @@ void DecodeRest(LazDecoder& dec, size_t count, size_t record, size_t extra, unsi
     if constexpr (kRgb) rgb->Read(dec, r + kRgbAt);
     if (bytes) bytes->Read(dec, r + kBytesAt);
   }
+}
+
+template <typename Item>
+Item& ResetItem(std::optional<Item>& item, const unsigned char* first) {
+  if (item)
+    item->Reset(first);
+  else
+    item.emplace(first);
+  return *item;
+}
+
+template <bool kGps, bool kRgb>
+void DecodeRest(LazDecoder& dec, size_t count, size_t record, size_t extra, unsigned char* out) {
+  constexpr size_t kRgbAt = kGps ? 28 : 20, kBytesAt = 20 + (kGps ? 8 : 0) + (kRgb ? 6 : 0);
+  // One set of item decoders per thread, reset per chunk: building their ~100 models' buffers anew each chunk
+  // (allocation, first touch) cost more than decoding a small chunk's models.
+  thread_local std::optional<Point10> point;
+  thread_local std::optional<GpsTime11> gps;
+  thread_local std::optional<Rgb12> rgb;
+  std::optional<Bytes> bytes;
+  if (extra > 0) bytes.emplace(out + kBytesAt, extra);
+  DecodeLoop<kGps, kRgb>(dec, count, record, ResetItem(point, out), kGps ? &ResetItem(gps, out + 20) : nullptr,
+                         kRgb ? &ResetItem(rgb, out + kRgbAt) : nullptr, bytes ? &*bytes : nullptr, out);
 }
 
 }  // namespace
