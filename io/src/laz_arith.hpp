@@ -96,8 +96,7 @@ class LazDecoder {
     return sym;
   }
 
-  // __restrict__: the model's count stores cannot alias the decoder's state, which then stays in registers.
-  std::uint32_t DecodeSymbol(LazSymbolModel& m) __restrict__;
+  std::uint32_t DecodeSymbol(LazSymbolModel& m);
 
   /// `bits` (1-32) raw bits, coded with a uniform distribution.
   std::uint32_t ReadBits(std::uint32_t bits) {
@@ -215,7 +214,7 @@ class LazMedian5 {
 };
 
 // The hot paths, inline so the item decoders' calls compile to straight-line code.
-inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) __restrict__ {
+inline std::uint32_t LazDecoder::DecodeSymbol(LazSymbolModel& m) {
   std::uint32_t sym, x, y = length_;
   const std::uint32_t* dist = m.distribution;
   if (m.table_size != 0) {
