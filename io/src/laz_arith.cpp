@@ -78,34 +78,43 @@ void LazSymbolModel::Point() {
 }
 
 void LazSymbolModel::Update() {
-  if ((total_count += update_cycle) > kSymMaxCount) {
-    total_count = 0;
-    for (std::uint32_t k = 0; k < symbols; ++k) total_count += (symbol_count[k] = (symbol_count[k] + 1) >> 1);
+  // Members in locals: the array stores below could alias them as far as the compiler knows, and it would reload
+  // them every iteration.
+  const std::uint32_t n = symbols, shift = table_shift;
+  std::uint32_t* const count = symbol_count;
+  std::uint32_t* const dist = distribution;
+  std::uint32_t* const table = decoder_table;
+  std::uint32_t total = total_count + update_cycle;
+  if (total > kSymMaxCount) {
+    total = 0;
+    for (std::uint32_t k = 0; k < n; ++k) total += (count[k] = (count[k] + 1) >> 1);
   }
-  const std::uint32_t scale = 0x80000000u / total_count;
+  total_count = total;
+  const std::uint32_t scale = 0x80000000u / total;
   std::uint32_t sum = 0;
   if (table_size == 0) {
-    for (std::uint32_t k = 0; k < symbols; ++k) {
-      distribution[k] = (scale * sum) >> (31 - kSymLengthShift);
-      sum += symbol_count[k];
+    for (std::uint32_t k = 0; k < n; ++k) {
+      dist[k] = (scale * sum) >> (31 - kSymLengthShift);
+      sum += count[k];
     }
   } else {
     // decoder_table[s] = (the first k whose distribution >> table_shift reaches s) - 1. Each symbol stores its
     // index into the next kTableRun entries unconditionally (entries past its own run are overwritten by the
     // symbols that own them, which come later), so only runs longer than kTableRun take the loop.
     std::uint32_t s = 0;
-    for (std::uint32_t k = 0; k < symbols; ++k) {
+    for (std::uint32_t k = 0; k < n; ++k) {
       const std::uint32_t d = (scale * sum) >> (31 - kSymLengthShift);
-      distribution[k] = d;
-      sum += symbol_count[k];
-      const std::uint32_t w = d >> table_shift, v = k - 1;
-      for (std::uint32_t i = 1; i <= kTableRun; ++i) decoder_table[s + i] = v;
+      dist[k] = d;
+      sum += count[k];
+      const std::uint32_t w = d >> shift, v = k - 1;
+      for (std::uint32_t i = 1; i <= kTableRun; ++i) table[s + i] = v;
       if (w > s + kTableRun)
-        for (std::uint32_t i = s + kTableRun + 1; i <= w; ++i) decoder_table[i] = v;
+        for (std::uint32_t i = s + kTableRun + 1; i <= w; ++i) table[i] = v;
       s = w;  // distribution is non-decreasing
     }
-    decoder_table[0] = 0;
-    while (s <= table_size) decoder_table[++s] = symbols - 1;
+    table[0] = 0;
+    const std::uint32_t size = table_size;
+    while (s <= size) table[++s] = n - 1;
   }
   update_cycle = (5 * update_cycle) >> 2;
   const std::uint32_t max_cycle = (symbols + 6) << 3;
