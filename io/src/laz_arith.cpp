@@ -31,7 +31,8 @@ LazSymbolModel::LazSymbolModel(std::uint32_t n, Build) : symbols(n), last_symbol
     table_size = 1u << table_bits;
     table_shift = kSymLengthShift - table_bits;
   }
-  store_.assign(2 * static_cast<size_t>(n) + (table_size != 0 ? table_size + 2 : 0), 0);
+  // kTableRun spare entries: Update's unconditional stores may run past the last one.
+  store_.assign(2 * static_cast<size_t>(n) + (table_size != 0 ? table_size + 2 + kTableRun : 0), 0);
   Point();
   for (std::uint32_t k = 0; k < n; ++k) symbol_count[k] = 1;
   total_count = 0;
@@ -40,17 +41,20 @@ LazSymbolModel::LazSymbolModel(std::uint32_t n, Build) : symbols(n), last_symbol
   symbols_until_update = update_cycle = (n + 6) >> 1;
 }
 
-LazSymbolModel::LazSymbolModel(std::uint32_t n) {
+LazSymbolModel::LazSymbolModel(std::uint32_t n) { *this = Prototype(n); }
+
+const LazSymbolModel& LazSymbolModel::Prototype(std::uint32_t n) {
   // Per-thread prototypes by symbol count (LAZ uses a handful of sizes): no locking, built once per thread.
   constexpr std::uint32_t kCached = 1024;
-  if (n >= kCached) {
-    *this = LazSymbolModel(n, Build{});
-    return;
-  }
   thread_local std::vector<std::unique_ptr<LazSymbolModel>> prototypes(kCached);
+  thread_local std::unique_ptr<LazSymbolModel> large;  // sizes LAZ never uses, built on each request
+  if (n >= kCached) {
+    large.reset(new LazSymbolModel(n, Build{}));
+    return *large;
+  }
   auto& proto = prototypes[n];
   if (!proto) proto.reset(new LazSymbolModel(n, Build{}));
-  *this = *proto;
+  return *proto;
 }
 
 LazSymbolModel& LazSymbolModel::operator=(const LazSymbolModel& o) {
@@ -74,23 +78,43 @@ void LazSymbolModel::Point() {
 }
 
 void LazSymbolModel::Update() {
-  if ((total_count += update_cycle) > kSymMaxCount) {
-    total_count = 0;
-    for (std::uint32_t k = 0; k < symbols; ++k) total_count += (symbol_count[k] = (symbol_count[k] + 1) >> 1);
+  // Members in locals: the array stores below could alias them as far as the compiler knows, and it would reload
+  // them every iteration.
+  const std::uint32_t n = symbols, shift = table_shift;
+  std::uint32_t* const count = symbol_count;
+  std::uint32_t* const dist = distribution;
+  std::uint32_t* const table = decoder_table;
+  std::uint32_t total = total_count + update_cycle;
+  if (total > kSymMaxCount) {
+    total = 0;
+    for (std::uint32_t k = 0; k < n; ++k) total += (count[k] = (count[k] + 1) >> 1);
   }
-  const std::uint32_t scale = 0x80000000u / total_count;
-  std::uint32_t sum = 0, s = 0;
-  for (std::uint32_t k = 0; k < symbols; ++k) {
-    distribution[k] = (scale * sum) >> (31 - kSymLengthShift);
-    sum += symbol_count[k];
-    if (table_size != 0) {
-      const std::uint32_t w = distribution[k] >> table_shift;
-      while (s < w) decoder_table[++s] = k - 1;
+  total_count = total;
+  const std::uint32_t scale = 0x80000000u / total;
+  std::uint32_t sum = 0;
+  if (table_size == 0) {
+    for (std::uint32_t k = 0; k < n; ++k) {
+      dist[k] = (scale * sum) >> (31 - kSymLengthShift);
+      sum += count[k];
     }
-  }
-  if (table_size != 0) {
-    decoder_table[0] = 0;
-    while (s <= table_size) decoder_table[++s] = symbols - 1;
+  } else {
+    // decoder_table[s] = (the first k whose distribution >> table_shift reaches s) - 1. Each symbol stores its
+    // index into the next kTableRun entries unconditionally (entries past its own run are overwritten by the
+    // symbols that own them, which come later), so only runs longer than kTableRun take the loop.
+    std::uint32_t s = 0;
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const std::uint32_t d = (scale * sum) >> (31 - kSymLengthShift);
+      dist[k] = d;
+      sum += count[k];
+      const std::uint32_t w = d >> shift, v = k - 1;
+      for (std::uint32_t i = 1; i <= kTableRun; ++i) table[s + i] = v;
+      if (w > s + kTableRun)
+        for (std::uint32_t i = s + kTableRun + 1; i <= w; ++i) table[i] = v;
+      s = w;  // distribution is non-decreasing
+    }
+    table[0] = 0;
+    const std::uint32_t size = table_size;
+    while (s <= size) table[++s] = n - 1;
   }
   update_cycle = (5 * update_cycle) >> 2;
   const std::uint32_t max_cycle = (symbols + 6) << 3;
@@ -109,15 +133,16 @@ LazIntegerDecoder::LazIntegerDecoder(std::uint32_t bits, std::uint32_t contexts,
     corr_range_ = 0;
     corr_min_ = INT32_MIN;
   }
-  Reset();
+  m_bits_.assign(contexts_, LazSymbolModel(LazSymbolModel::Unset{}));
+  bits_live_.assign(contexts_, 0);
+  m_corrector_.assign(corr_bits_, LazSymbolModel(LazSymbolModel::Unset{}));
+  corrector_live_.assign(corr_bits_, 0);
 }
 
 void LazIntegerDecoder::Reset() {
-  m_bits_.clear();
-  m_bits_.resize(contexts_);
+  std::fill(bits_live_.begin(), bits_live_.end(), static_cast<unsigned char>(0));
   m_corrector0_ = LazBitModel{};
-  m_corrector_.clear();
-  m_corrector_.resize(corr_bits_);
+  std::fill(corrector_live_.begin(), corrector_live_.end(), static_cast<unsigned char>(0));
   k_ = 0;
 }
 
