@@ -65,6 +65,9 @@ PlyHeader ParsePlyHeader(const std::string& bytes, const std::filesystem::path& 
       PlyElement e;
       e.name = std::string(words[1]);
       e.count = ParseOrFail<size_t>(words[2], file, where + " element count");
+      // Readers look elements and properties up by name: a second one of a name would be ambiguous.
+      for (const auto& other : h.elements)
+        if (other.name == e.name) Fail(file, where + ": element '" + e.name + "' is declared twice");
       h.elements.push_back(std::move(e));
     } else if (words[0] == "property") {
       if (h.elements.empty()) Fail(file, where + ": property before any element");
@@ -82,6 +85,8 @@ PlyHeader ParsePlyHeader(const std::string& bytes, const std::filesystem::path& 
       } else {
         Fail(file, where + ": malformed property line");
       }
+      if (h.elements.back().Find(p.name) >= 0)
+        Fail(file, where + ": property '" + p.name + "' of element '" + h.elements.back().name + "' is declared twice");
       h.elements.back().properties.push_back(std::move(p));
     } else {
       Fail(file, where + ": unknown PLY header keyword '" + std::string(words[0]) + "'");

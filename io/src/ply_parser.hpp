@@ -40,7 +40,9 @@ struct PlyRequest {
 };
 
 struct PlyElementData {
-  std::vector<std::vector<double>> scalars;  ///< one column per requested scalar (empty if the file lacks it)
+  /// One column per requested scalar: element-count values, or empty if the file lacks it (a list or a second
+  /// element or property of the same name is refused, so no column is ever short).
+  std::vector<std::vector<double>> scalars;
   std::vector<ScalarType> scalar_types;      ///< declared type per requested scalar
   std::vector<double> list_values;           ///< concatenated list items
   std::vector<size_t> list_offsets;          ///< item i spans [list_offsets[i], list_offsets[i + 1])
