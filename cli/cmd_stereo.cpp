@@ -19,44 +19,36 @@ constexpr const char* kRegistrationPipeline = "RegistrationFromStereo";
 constexpr const char* kSparsePipeline = "SparseRegistrationFromStereo";
 
 int Run(const std::vector<std::string>& raw) {
+  std::vector<OptionSpec> specs = ClipOptionSpecs();
+  const std::vector<OptionSpec> own = {
+      {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
+                                               "SDF tracker, then fused) or " + kIcpPipeline +
+                       " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
+                       kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused) or " +
+                       kWindowPipeline + " (the same + least squares over the last 5 poses from 3D-3D pairs) or " +
+                       kRegistrationPipeline + " (Harris 3D + SHOT + matching + RANSAC, then ICP) or " +
+                       kSparsePipeline + " (Harris 3D keypoints, ICP between the keypoint clouds): the shipped "
+                       "pipelines/NAME.yaml; or a pipeline file",
+       true, false, kSdfPipeline},
+      {"voxel", "voxel size [m] (default 0.1 for KITTI, 0.02 for EuRoC)", true, false, ""},
+      {"trunc", "truncation [m] (default 4 voxels)", true, false, ""},
+      {"max-disparity", "disparities 0..N-1 are searched (default 128 KITTI, 64 EuRoC)", true, false, ""},
+      {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
+      {"stride", "registration uses every n-th matched pixel in u and v (default 4 SDF tracker, 2 ICP)", true,
+       false, ""},
+      {"icp-voxel", "ICP (and the keypoint pipelines' clouds): voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
+      {"icp-objective", "ICP residual: plane (point-to-plane), symmetric or gicp (plane-to-plane)", true, false,
+       "plane"},
+      {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
+       true, false, ""},
+      {"coarse-scale", "the coarse twin volume's voxels are this many times larger (<= 1: none)", true, false,
+       "2"},
+      {"coarse-bootstrap-only", "track the coarse volume only without a motion model (default: every frame)",
+       false, false, ""}};
+  specs.insert(specs.end(), own.begin(), own.end());
   Args args("voxfuse stereo (--kitti DIR | --euroc DIR) --pipeline NAME --out DIR [--frames N] [--voxel M] [--trunc M]\n"
             "               [--max-disparity N] [--max-depth M] [--threads N] [--json]",
-            {{"kitti", "KITTI-layout clip: left/, right/ (rectified PNGs), calib.txt, optional poses.txt, times.txt",
-              true, false, ""},
-             {"euroc", "EuRoC folder (mav0/cam0, mav0/cam1 with sensor.yaml; optional groundtruth/*.txt)", true,
-              false, ""},
-             {"pipeline", std::string(kSdfPipeline) + " (each frame's stereo depth registered to the volume with the "
-                                                      "SDF tracker, then fused) or " + kIcpPipeline +
-                              " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
-                              kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused) or " +
-                              kWindowPipeline + " (the same + least squares over the last 5 poses from 3D-3D pairs) or " +
-                              kRegistrationPipeline + " (Harris 3D + SHOT + matching + RANSAC, then ICP) or " +
-                              kSparsePipeline + " (Harris 3D keypoints, ICP between the keypoint clouds): the shipped "
-                              "pipelines/NAME.yaml; or a pipeline file",
-              true, false, kSdfPipeline},
-             {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
-             {"frames", "use at most this many frames (0 = all)", true, false, "0"},
-             {"voxel", "voxel size [m] (default 0.1 for KITTI, 0.02 for EuRoC)", true, false, ""},
-             {"trunc", "truncation [m] (default 4 voxels)", true, false, ""},
-             {"max-disparity", "disparities 0..N-1 are searched (default 128 KITTI, 64 EuRoC)", true, false, ""},
-             {"max-depth", "stereo depth beyond this is not used [m] (default 40 KITTI, 6 EuRoC)", true, false, ""},
-             {"stride", "registration uses every n-th matched pixel in u and v (default 4 SDF tracker, 2 ICP)", true,
-              false, ""},
-             {"icp-voxel", "ICP (and the keypoint pipelines' clouds): voxel-downsampled to this [m] (default 2 voxels)", true, false, ""},
-             {"icp-objective", "ICP residual: plane (point-to-plane), symmetric or gicp (plane-to-plane)", true, false,
-              "plane"},
-             {"max-registration-depth", "pixels beyond this are fused but not registered [m] (default 25 KITTI)",
-              true, false, ""},
-             {"coarse-scale", "the coarse twin volume's voxels are this many times larger (<= 1: none)", true, false,
-              "2"},
-             {"coarse-bootstrap-only", "track the coarse volume only without a motion model (default: every frame)",
-              false, false, ""},
-             {"disparity-offset", "cx_right - cx_left [px]: auto (KITTI: measured from the first 10 frames' motion, "
-                                  "stereo/disparity_offset.hpp; EuRoC: 0), file (the calibration's) or a number",
-              true, false, "auto"},
-             {"threads", "threads (0 = all cores); results do not depend on it", true, false, "0"},
-             {"json", "print the summary as one JSON object", false, false, ""}},
-            raw);
+            specs, raw);
   if (args.help()) {
     std::cout << "Stereo odometry and mapping of a clip of stereo pairs. Pipeline " << kSdfPipeline << ": disparity\n"
               << "(census + 8-path SGM), depth of the matched pixels, registration of each frame to the TSDF volume\n"
@@ -69,14 +61,9 @@ int Run(const std::vector<std::string>& raw) {
               << args.HelpText();
     return 0;
   }
-  if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
   StereoRunOptions options;
+  ReadClipOptions(args, options);
   options.pipeline_file = ResolvePipeline(args.Get("pipeline"), "pipeline");
-  const long frames_limit = args.GetInt("frames"), threads = args.GetInt("threads");
-  if (frames_limit < 0) throw UsageError("--frames must be >= 0");
-  if (threads < 0 || threads > 1024) throw UsageError("--threads must be in 0..1024");
-  options.frames = frames_limit;
-  options.threads = static_cast<int>(threads);
   // Each option overrides the parameter of that name in the sections (map, stages) of the file that list it.
   auto& o = options.overrides;
   const auto set = [&](const std::string& section, const std::string& key, const std::string& value) {
@@ -118,13 +105,6 @@ int Run(const std::vector<std::string>& raw) {
     set("", "coarse_scale", std::to_string(std::max(scale, 0.0)));
   }
   if (args.Has("coarse-bootstrap-only")) set("", "coarse_every_frame", "false");
-  options.disparity_offset = args.Get("disparity-offset");
-  options.out = args.Get("out");
-  options.json = args.Has("json");
-  if (args.Has("kitti"))
-    options.kitti = args.Get("kitti");
-  else
-    options.euroc = args.Get("euroc");
   return RunStereoPipeline(options);
 }
 

@@ -240,6 +240,36 @@ fs::path ResolvePipeline(const std::string& name, const std::string& option) {
                    "; set VOXFUSE_PIPELINES_DIR)");
 }
 
+std::vector<OptionSpec> ClipOptionSpecs() {
+  return {{"kitti", "KITTI-layout clip: left/, right/ (rectified PNGs), calib.txt, optional poses.txt, times.txt",
+           true, false, ""},
+          {"euroc", "EuRoC folder (mav0/cam0, mav0/cam1 with sensor.yaml; optional groundtruth/*.txt)", true, false,
+           ""},
+          {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
+          {"frames", "use at most this many frames (0 = all)", true, false, "0"},
+          {"disparity-offset", "cx_right - cx_left [px]: auto (KITTI: measured from the first 10 frames' motion, "
+                               "stereo/disparity_offset.hpp; EuRoC: 0), file (the calibration's) or a number",
+           true, false, "auto"},
+          {"threads", "threads (0 = all cores); results do not depend on it", true, false, "0"},
+          {"json", "print the summary as one JSON object", false, false, ""}};
+}
+
+void ReadClipOptions(const Args& args, StereoRunOptions& options) {
+  if (args.Has("kitti") == args.Has("euroc")) throw UsageError("give exactly one of --kitti, --euroc");
+  if (args.Has("kitti"))
+    options.kitti = args.Get("kitti");
+  else
+    options.euroc = args.Get("euroc");
+  options.out = args.Get("out");
+  options.frames = args.GetInt("frames");
+  if (options.frames < 0) throw UsageError("--frames must be >= 0");
+  const long threads = args.GetInt("threads");
+  if (threads < 0 || threads > 1024) throw UsageError("--threads must be in 0..1024");
+  options.threads = static_cast<int>(threads);
+  options.disparity_offset = args.Get("disparity-offset");
+  options.json = args.Has("json");
+}
+
 int RunStereoPipeline(const StereoRunOptions& options) {
   const bool kitti = !options.kitti.empty();
   const stereo::PipelineSpec spec = stereo::ReadPipelineFile(options.pipeline_file, kitti ? "kitti" : "euroc");

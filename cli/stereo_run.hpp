@@ -2,6 +2,8 @@
 // files, and running a pipeline over the clip with its outputs (poses, trajectory, map, mesh, fom.jsonl).
 #pragma once
 
+#include "args.hpp"
+
 #include <voxfuse/stereo/pipeline.hpp>
 
 #include <filesystem>
@@ -26,6 +28,12 @@ struct StereoRunOptions {
   std::string disparity_offset = "auto";  ///< --disparity-offset: auto, file or pixels
   bool json = false;
 };
+
+/// The options `voxfuse stereo` and `voxfuse run` share: --kitti, --euroc, --out, --frames, --disparity-offset,
+/// --threads, --json.
+std::vector<OptionSpec> ClipOptionSpecs();
+/// Reads those options into `options`. @throw UsageError unless exactly one clip is given and the numbers are valid.
+void ReadClipOptions(const Args& args, StereoRunOptions& options);
 
 /// Runs the pipeline over the clip, writes the outputs and prints the summary. Returns the exit code.
 int RunStereoPipeline(const StereoRunOptions& options);
