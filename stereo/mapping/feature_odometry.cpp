@@ -14,9 +14,7 @@ FeatureOdometry::FeatureOdometry(const RectifiedStereo& stereo, const FeatureOdo
     : stereo_(stereo), tracker_(std::make_unique<detail::FeatureTracker>(stereo, config)) {
   config_ = tracker_->config();
   if (config.window_size >= 2) window_ = std::make_unique<detail::FeatureWindow>(config_);
-  MotionModelConfig motion;
-  motion.constant_velocity = config.constant_velocity;
-  motion_ = MotionModel(motion);
+  motion_ = detail::StartMotion(config.constant_velocity);
   volume_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
 }
 

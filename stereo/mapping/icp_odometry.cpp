@@ -58,9 +58,7 @@ void IcpTracker::EndFrame(bool tracked) {
 IcpOdometry::IcpOdometry(const RectifiedStereo& stereo, const IcpOdometryConfig& config)
     : stereo_(stereo), tracker_(std::make_unique<detail::IcpTracker>(stereo, config)) {
   config_ = tracker_->config();
-  MotionModelConfig motion;
-  motion.constant_velocity = config.constant_velocity;
-  motion_ = MotionModel(motion);
+  motion_ = detail::StartMotion(config.constant_velocity);
   volume_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
 }
 

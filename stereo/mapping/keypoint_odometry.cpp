@@ -201,9 +201,7 @@ void KeypointTracker::EndFrame(bool tracked) {
 KeypointOdometry::KeypointOdometry(const RectifiedStereo& stereo, const KeypointOdometryConfig& config)
     : stereo_(stereo), tracker_(std::make_unique<detail::KeypointTracker>(stereo, config)) {
   config_ = tracker_->config();
-  MotionModelConfig motion;
-  motion.constant_velocity = config.constant_velocity;
-  motion_ = MotionModel(motion);
+  motion_ = detail::StartMotion(config.constant_velocity);
   volume_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
 }
 

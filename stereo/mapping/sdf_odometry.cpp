@@ -72,19 +72,10 @@ void SdfTracker::FuseCoarse(const StereoDepthFrame& depth, const Pose& T_world_c
 
 }  // namespace detail
 
-namespace {
-MotionModelConfig SdfMotion(const SdfOdometryConfig& config) {
-  MotionModelConfig m;
-  m.constant_velocity = config.constant_velocity;
-  m.lost_frames = LostFramePolicy::kCoast;
-  return m;
-}
-}  // namespace
-
 SdfOdometry::SdfOdometry(const RectifiedStereo& stereo, const SdfOdometryConfig& config)
     : stereo_(stereo),
       tracker_(std::make_unique<detail::SdfTracker>(stereo, config)),
-      motion_(SdfMotion(config)) {
+      motion_(detail::StartMotion(config.constant_velocity, LostFramePolicy::kCoast)) {
   config_ = tracker_->config();
   fine_ = std::make_unique<Volume>(VolumeConfig{config.voxel_size_m, config.truncation_m});
 }

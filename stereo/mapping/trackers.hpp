@@ -13,6 +13,14 @@
 
 namespace voxfuse::stereo::detail {
 
+/// The motion model an odometry starts with: its constant-velocity setting and lost-frame policy.
+inline MotionModel StartMotion(bool constant_velocity, LostFramePolicy lost_frames = LostFramePolicy::kHoldLastTracked) {
+  MotionModelConfig config;
+  config.constant_velocity = constant_velocity;
+  config.lost_frames = lost_frames;
+  return MotionModel(config);
+}
+
 /// Mean confidence of the matched pixels (0 when none is).
 double MeanMatchedConfidence(const DisparityResult& disparity);
 
