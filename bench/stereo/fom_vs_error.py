@@ -51,7 +51,10 @@ def direction(name):
 # ----------------------------------------------------------------------------------------------------------- data
 
 def read_kitti_poses(path):
-    rows = np.loadtxt(path, ndmin=2)
+    try:
+        rows = np.loadtxt(path, ndmin=2)
+    except (OSError, ValueError) as e:
+        sys.exit(f"{path}: cannot read KITTI poses ({e})")
     if rows.shape[1] != 12:
         sys.exit(f"{path}: expected 12 numbers per line, got {rows.shape[1]}")
     T = np.tile(np.eye(4), (len(rows), 1, 1))
@@ -93,6 +96,8 @@ def read_fom(path):
                     for key, value in figures.items():
                         if isinstance(value, (bool, int, float)):
                             flat[f"{stage}.{key}"] = float(value)
+            if "frame" not in d:
+                sys.exit(f"{path}:{n}: no \"frame\" field")
             frames[int(d["frame"])] = flat
     return frames
 
