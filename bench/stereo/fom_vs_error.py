@@ -362,10 +362,10 @@ class Canvas:
 
 
 def scatter_png(records, panels, fail_translation, fail_rotation_deg):
-    """One panel per (pipeline, figure): x = figure (linear, its range), y = the step's error score
+    """One panel per (pipeline, figure), a pipeline per row: x = figure (linear, its range), y = the step's error score
     max(t_err / (fail_translation * step), r_err / fail_rotation_deg) on a log axis 0.01..100 (1 = the failure
     line). Red = failed step, blue = good; filled = kitti01, hollow = kitti06."""
-    cols = 4
+    cols = 5
     pw, ph, margin = 300, 190, 40
     rows_n = (len(panels) + cols - 1) // cols
     cv = Canvas(cols * (pw + margin) + margin, rows_n * (ph + 2 * margin) + 3 * margin)
@@ -484,7 +484,8 @@ def main():
                         f"{r['r_err']:.6g}", int(r["failed"])] + [f"{r['fom'][n]:.6g}" if n in r["fom"] else ""
                                                                    for n in names])
     os.replace(tmp, os.path.join(args.out, "fom_vs_error.csv"))
-    panels = [(pl, name) for pl in PIPELINES for name in ["disparity.matched_fraction"] + HEADLINE[pl]]
+    panels = [(pl, name) for pl in PIPELINES
+              for name in ["disparity.matched_fraction"] + HEADLINE[pl] + ["pose.step_change_m"]]
     write_atomically(os.path.join(args.out, "fom_vs_error.png"),
                      scatter_png(records, panels, args.fail_translation, args.fail_rotation_deg), "wb")
     print(f"wrote {args.out}/fom_vs_error.md, .csv, .png", file=sys.stderr)
