@@ -7,7 +7,9 @@
 
 #include <voxfuse/core/error.hpp>
 #include <voxfuse/core/mesh.hpp>
+#include <voxfuse/fusion/elevation_grids.hpp>
 #include <voxfuse/io/atomic_file.hpp>
+#include <voxfuse/io/dem_io.hpp>
 #include <voxfuse/io/mesh_io.hpp>
 #include <voxfuse/io/trajectory_io.hpp>
 #include <voxfuse/io/vdb_io.hpp>
@@ -245,7 +247,9 @@ std::vector<OptionSpec> ClipOptionSpecs() {
            true, false, ""},
           {"euroc", "EuRoC folder (mav0/cam0, mav0/cam1 with sensor.yaml; optional groundtruth/*.txt)", true, false,
            ""},
-          {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl", true, false, ""},
+          {"out", "output folder: poses.txt, trajectory.txt, map.vdb, mesh.ply, fom.jsonl, and dem.tif + hillshade.png "
+                  "when the pipeline has an elevation stage",
+           true, false, ""},
           {"frames", "use at most this many frames (0 = all)", true, false, "0"},
           {"disparity-offset", "cx_right - cx_left [px]: auto (KITTI: measured from the first 10 frames' motion, "
                                "stereo/disparity_offset.hpp; EuRoC: 0), file (the calibration's) or a number",
@@ -318,6 +322,12 @@ int RunStereoPipeline(const StereoRunOptions& options) {
   io::WriteFileAtomically(out / "fom.jsonl", fom.str());
   io::SaveVolume(volume, out / "map.vdb");
   io::WriteMeshPly(ExtractMesh(volume), out / "mesh.ply");
+  const ElevationMap* dem = pipeline.elevation_map();
+  if (dem && !dem->empty()) {
+    const io::DemRaster raster = io::DemRasterFromGrids(ElevationMapToGrids(*dem));
+    io::WriteDemGeoTiff(out / "dem.tif", raster);
+    io::WriteHillshadePng(out / "hillshade.png", raster);
+  }
 
   JsonObject json;
   json.Add("pipeline", pipeline.name())
@@ -327,6 +337,7 @@ int RunStereoPipeline(const StereoRunOptions& options) {
       .Add("seconds_per_frame", seconds / static_cast<double>(count))
       .Add("compute_seconds_per_frame", seconds_compute / static_cast<double>(count))
       .Add("voxel_size_m", pipeline.voxel_size_m())
+      .Add("dem_cells", dem ? dem->size() : 0)
       .Add("disparity_offset_px", clip.stereo.disparity_offset_px)
       .Add("disparity_offset_measured", offset.has_value() && offset->observable)
       .Add("active_voxels", volume.ActiveVoxelCount());

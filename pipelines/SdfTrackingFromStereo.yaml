@@ -31,3 +31,11 @@ stages:
     implementation: tsdf_fusion
     parameters:
       max_weight: 64  # a voxel's weight saturates here
+  - name: elevation
+    implementation: elevation_fusion
+    parameters:
+      cell_size_m: {kitti: 0.2, euroc: 0.04}  # DEM cell edge [m] (two voxels)
+      up_world: "0 -1 0"                      # the first left camera's up (both rigs ride level: -y)
+      max_depth_m: {kitti: 25, euroc: 6}      # farther points are left out of the DEM [m]
+      pixel_stride: 2                         # every n-th matched pixel in u and v
+      disparity_sigma_px: 0.5                 # 1-sigma disparity error, propagated to each point's height

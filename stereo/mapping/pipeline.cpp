@@ -2,6 +2,8 @@
 
 #include <voxfuse/core/error.hpp>
 
+#include <Eigen/Geometry>
+
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
@@ -337,6 +339,7 @@ Pipeline::Pipeline(const PipelineSpec& spec_in, const RectifiedStereo& stereo, i
   if (!available.count("pose"))
     throw Error(spec.file + ": no stage outputs 'pose' (a tracking stage such as sdf_tracker, icp or pnp)");
   map_ = std::make_unique<Volume>(VolumeConfig{build_.voxel_size_m, build_.truncation_m});
+  if (build_.elevation) elevation_ = std::make_unique<ElevationMap>(*build_.elevation);
 }
 
 Pipeline::~Pipeline() = default;
@@ -353,6 +356,7 @@ Pipeline::Frame Pipeline::AddFrame(const GreyImage& left, const GreyImage& right
   context.left = &left, context.right = &right;
   context.motion = &motion_;
   context.map = map_.get();
+  context.elevation = elevation_.get();
   context.tracked = motion_.frames() == 0;
   context.T_world_camera = motion_.Predicted();
   Frame frame;
@@ -365,6 +369,16 @@ Pipeline::Frame Pipeline::AddFrame(const GreyImage& left, const GreyImage& right
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m.merit.Add("seconds", seconds);
     frame.seconds += seconds;
+    frame.merits.push_back(std::move(m));
+  }
+  if (motion_.has_motion()) {
+    // How far the frame's pose lands from the motion model's prediction: a step unlike the last one is the
+    // best predictor of a failed frame on the KITTI clips (bench/stereo/fom_vs_error.py).
+    const Pose miss = motion_.Predicted().inverse() * context.T_world_camera;
+    StageMerit m;
+    m.stage = "motion";
+    m.merit.Add("prediction_miss_m", miss.translation().norm())
+        .Add("prediction_miss_deg", Eigen::AngleAxisd(miss.rotation()).angle() * 180.0 / M_PI);
     frame.merits.push_back(std::move(m));
   }
   if (context.tracked)

@@ -28,6 +28,8 @@ const std::vector<StageImplementation>& StageImplementations() {
        detail::MakePnpStage},
       {"pose_window", "least squares over the last poses from the 3D-3D pairs between their features",
        detail::MakePoseWindowStage},
+      {"elevation_fusion", "a tracked frame's stereo points into the elevation map (dem.tif), weighted by their "
+       "height variance", detail::MakeElevationFusionStage},
   };
   return table;
 }

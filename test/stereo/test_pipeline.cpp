@@ -39,7 +39,8 @@ TEST(PipelineFiles, ShippedFilesParseAndBuildForBothLayouts) {
       const std::vector<std::string> stages = pipeline.stage_names();
       ASSERT_GE(stages.size(), 3u) << name;
       EXPECT_EQ(stages.front(), "disparity") << name;
-      EXPECT_EQ(stages.back(), "fusion") << name;
+      ASSERT_EQ(stages.end() - std::find(stages.begin(), stages.end(), "fusion"), 2) << name;
+      EXPECT_EQ(stages.back(), "elevation") << name;  // the map, then the DEM
       EXPECT_DOUBLE_EQ(pipeline.voxel_size_m(), std::string(layout) == "kitti" ? 0.1 : 0.02) << name;
       // every parameter spelled out, so a file shows all its implementation's settings
       for (const std::string& key : pipeline.defaulted_parameters()) ADD_FAILURE() << name << ": " << key << " not given";
@@ -226,6 +227,46 @@ TEST(PipelineFiles, ReconstructionFileEqualsTheOdometryClass) {
   for (size_t i = 0; i < f.left.size(); ++i) expected.push_back(odometry.AddFrame(f.left[i], f.right[i]).T_world_camera);
   EXPECT_GT(expected.back().translation().z(), 2.5);
   ExpectSamePoses(RunFile("ReconstructionFromStereo", f), expected);
+}
+
+// KITTI's cameras ride 1.65 m above the road (Geiger et al., IJRR 2013, fig. 3), so in the DEM (z up from the
+// first left camera) the road under the car at frame k lies 1.65 m below its ground-truth camera centre (the road
+// climbs 0.5 m over the clip). Measured: 5 cm below that at 7 m ahead to 9 cm at 13 m (the stereo road leans
+// 0.4 degree less than the ground-truth path). Bound 0.12 m: that lean to 14 m plus 0.02 m of camera height
+// (car pitch and load); a wrong up axis or origin misses by metres.
+TEST(ElevationStage, PutsTheRoadOneCameraHeightBelowTheGroundTruthCameras) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
+  const Frames f = Kitti06(4);
+  Pipeline pipeline(ReadPipelineFile(kPipelines / "ReconstructionFromStereo.yaml", "kitti"), f.stereo, 2);
+  for (size_t i = 0; i < f.left.size(); ++i) pipeline.AddFrame(f.left[i], f.right[i]);
+  const ElevationMap* dem = pipeline.elevation_map();
+  ASSERT_NE(dem, nullptr);
+  const io::Trajectory truth = io::ReadKittiTrajectory(test::DataPath("stereo_vo_kitti06") / "poses.txt");
+  size_t checked = 0;
+  for (const Pose& T : truth.poses) {
+    const Eigen::Vector3d c = T.translation();  // camera x right, y down, z forward = DEM x, -z, y
+    if (c.z() < 6.0 || c.z() > 14.0) continue;  // the road the 4 fused frames saw best
+    std::vector<double> road;
+    for (const CellKey& key : dem->keys()) {
+      const auto z = dem->ElevationWorld(key);
+      if (z && (dem->CellCenterWorld(key) - Eigen::Vector2d(c.x(), c.z())).norm() < 1.0) road.push_back(*z);
+    }
+    ASSERT_GT(road.size(), 40u) << "camera at " << c.transpose();  // a 1 m disc holds ~78 cells of 0.2 m
+    std::nth_element(road.begin(), road.begin() + road.size() / 2, road.end());
+    EXPECT_NEAR(road[road.size() / 2], -c.y() - 1.65, 0.12) << "camera at " << c.transpose();
+    ++checked;
+  }
+  EXPECT_GE(checked, 5u);
+}
+
+TEST(ElevationStage, RefusesAnUpThatIsNotAVector) {
+  const std::string text =
+      "pipeline: X\nstages:\n"
+      "  - {name: d, implementation: stereo_depth}\n"
+      "  - {name: r, implementation: icp}\n"
+      "  - {name: e, implementation: elevation_fusion, parameters: {up_world: \"0 0\"}}\n";
+  ExpectErrorWith([&] { Pipeline(ParsePipelineText(text, "x.yaml", "kitti"), Rig(), 1); },
+                  {"x.yaml", "up_world", "0 0"});
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <voxfuse/core/volume.hpp>
+#include <voxfuse/fusion/elevation_map.hpp>
 #include <voxfuse/stereo/calibration.hpp>
 #include <voxfuse/stereo/image.hpp>
 #include <voxfuse/stereo/motion_model.hpp>
@@ -82,6 +83,8 @@ struct StageBuild {
   /// Set by the depth stage: the matcher and the depth range / weights its "depth" product follows.
   std::optional<DisparityConfig> disparity;
   std::optional<StereoFusionConfig> depth;
+  /// Set by an elevation stage: the pipeline then keeps an elevation map (dem.tif) with these settings.
+  std::optional<ElevationMapConfig> elevation;
 
   /// Settings a stage hands to the later ones (e.g. the keypoint stage's cloud resolution to the registration).
   template <class T>
@@ -109,6 +112,7 @@ class FrameContext {
   const GreyImage* right = nullptr;
   const MotionModel* motion = nullptr;  ///< prediction and reference, before this frame
   Volume* map = nullptr;                ///< the pipeline's TSDF volume
+  ElevationMap* elevation = nullptr;    ///< its elevation map, when an elevation stage asked for one
   /// The frame's estimate: the prediction until a stage tracks it; the first frame is tracked by definition.
   bool tracked = false;
   Pose T_world_camera = Pose::Identity();
@@ -211,6 +215,8 @@ class Pipeline {
 
   const std::string& name() const { return name_; }
   const Volume& volume() const { return *map_; }
+  /// The elevation map (z up, see the elevation stage), or nullptr when no stage builds one.
+  const ElevationMap* elevation_map() const { return elevation_.get(); }
   double voxel_size_m() const { return build_.voxel_size_m; }
   std::vector<std::string> stage_names() const;
   /// "section.key" of every parameter the file leaves to its default (the shipped files give them all).
@@ -224,6 +230,7 @@ class Pipeline {
   std::string name_;
   StageBuild build_;
   std::unique_ptr<Volume> map_;
+  std::unique_ptr<ElevationMap> elevation_;
   MotionModel motion_;
   std::vector<Entry> stages_;
   std::vector<std::string> defaulted_;
