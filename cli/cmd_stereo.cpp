@@ -15,6 +15,7 @@ constexpr const char* kSdfPipeline = "SdfTrackingFromStereo";
 constexpr const char* kIcpPipeline = "DenseRegistrationFromStereo";
 constexpr const char* kFeaturePipeline = "ReconstructionFromStereo";
 constexpr const char* kWindowPipeline = "EstimationFromStereo";
+constexpr const char* kBundlePipeline = "AdjustmentFromStereo";
 constexpr const char* kRegistrationPipeline = "RegistrationFromStereo";
 constexpr const char* kSparsePipeline = "SparseRegistrationFromStereo";
 
@@ -30,6 +31,8 @@ int Run(const std::vector<std::string>& raw) {
                               " (point-to-plane ICP between consecutive stereo clouds, then fused) or " +
                               kFeaturePipeline + " (ORB features, PnP RANSAC between consecutive left images, then fused) or " +
                               kWindowPipeline + " (the same + least squares over the last 5 poses from 3D-3D pairs) or " +
+                              kBundlePipeline + " (the same front end + bundle adjustment of the last 5 poses and "
+                                                "their tracked points) or " +
                               kRegistrationPipeline + " (Harris 3D + SHOT + matching + RANSAC, then ICP) or " +
                               kSparsePipeline + " (Harris 3D keypoints, ICP between the keypoint clouds): the shipped "
                               "pipelines/NAME.yaml; or a pipeline file",

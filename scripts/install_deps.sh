@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(build-essential cmake git pkg-config ccache
   libeigen3-dev libopenvdb-dev libtbb-dev libopencv-dev libpcl-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libgdal-dev gdal-bin libyaml-cpp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libgdal-dev gdal-bin libyaml-cpp-dev libceres-dev
   clang-14 libclang-rt-14-dev libomp-14-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-dask python3-distributed)
 if [ "${VOXFUSE_WITH_PEERS:-0}" = 1 ]; then packages+=(libopen3d-dev); fi

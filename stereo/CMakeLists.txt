@@ -8,12 +8,14 @@ voxfuse_add_library(stereo
 target_include_directories(voxfuse_stereo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 # stereo_mapping: stereo depth into the volume (weighted fusion) and the stereo odometry pipelines on fusion and
-# registration (and recognition: keypoints, SHOT, RANSAC for the keypoint pipelines), so the matcher itself stays
-# on core.
+# registration (and recognition: keypoints, SHOT, RANSAC for the keypoint pipelines; Ceres for the bundle
+# adjustment), so the matcher itself stays on core.
 if(TARGET voxfuse_tracking)
+  # Ceres: AdjustmentFromStereo's bundle adjustment (stereo/mapping/bundle_window.cpp)
+  find_package(Ceres REQUIRED)
   file(GLOB stereo_mapping_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mapping/*.cpp)
   voxfuse_add_library(stereo_mapping
     SOURCES ${stereo_mapping_sources}
     PUBLIC_DEPS voxfuse::stereo voxfuse::fusion voxfuse::registration voxfuse::tracking voxfuse::recognition
-    PRIVATE_DEPS opencv_core opencv_features2d opencv_calib3d yaml-cpp)
+    PRIVATE_DEPS opencv_core opencv_features2d opencv_calib3d yaml-cpp Ceres::ceres)
 endif()

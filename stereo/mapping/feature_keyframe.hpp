@@ -21,6 +21,11 @@ struct FeatureKeyframe {
   std::vector<Eigen::Matrix3d> covariances;  ///< of the points [m^2]
 };
 
+/// Descriptor matches from a's to b's triangulated features (ratio test + cross check); indices are keypoints'
+/// (the window back ends' matching, feature_window.cpp).
+std::vector<cv::DMatch> MatchPoints(const cv::Mat& da, const std::vector<bool>& ha, const cv::Mat& db,
+                                    const std::vector<bool>& hb, double ratio, int max_distance);
+
 inline cv::Mat Wrap(const GreyImage& image) {
   return cv::Mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.data.data()));
 }

@@ -11,9 +11,6 @@
 
 namespace voxfuse::stereo::detail {
 
-namespace {
-
-/// Descriptor matches from a's to b's triangulated features (ratio test + cross check); indices are keypoints'.
 std::vector<cv::DMatch> MatchPoints(const cv::Mat& da, const std::vector<bool>& ha, const cv::Mat& db,
                                     const std::vector<bool>& hb, double ratio, int max_distance) {
   std::vector<int> ia, ib;
@@ -38,8 +35,6 @@ std::vector<cv::DMatch> MatchPoints(const cv::Mat& da, const std::vector<bool>& 
   }
   return out;
 }
-
-}  // namespace
 
 struct FeatureWindow::State {
   struct Entry {

@@ -28,6 +28,8 @@ const std::vector<StageImplementation>& StageImplementations() {
        detail::MakePnpStage},
       {"pose_window", "least squares over the last poses from the 3D-3D pairs between their features",
        detail::MakePoseWindowStage},
+      {"bundle_adjustment", "bundle adjustment (Ceres) of the last poses and their tracked features' points, stereo reprojection",
+       detail::MakeBundleAdjustmentStage},
   };
   return table;
 }

@@ -18,6 +18,7 @@ std::unique_ptr<Stage> MakeKeypointIcpStage(StageParameters& parameters, StageBu
 std::unique_ptr<Stage> MakeOrbFeaturesStage(StageParameters& parameters, StageBuild& build);
 std::unique_ptr<Stage> MakePnpStage(StageParameters& parameters, StageBuild& build);
 std::unique_ptr<Stage> MakePoseWindowStage(StageParameters& parameters, StageBuild& build);
+std::unique_ptr<Stage> MakeBundleAdjustmentStage(StageParameters& parameters, StageBuild& build);
 
 /// The depth stage's settings, which every later stage builds on. @throw voxfuse::Error naming `who` when no
 /// depth stage came before.

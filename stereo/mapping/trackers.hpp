@@ -9,6 +9,8 @@
 #include <voxfuse/stereo/motion_model.hpp>
 #include <voxfuse/stereo/sdf_odometry.hpp>
 
+#include "bundle_window.hpp"
+
 #include <memory>
 
 namespace voxfuse::stereo::detail {
@@ -106,6 +108,31 @@ class FeatureWindow {
  private:
   struct State;
   FeatureOdometryConfig config_;
+  std::unique_ptr<State> state_;
+};
+
+/// AdjustmentFromStereo's window: the last window_size tracked frames' poses and the points of the features
+/// tracked across them, bundle-adjusted on their left and right reprojections (bundle_window.hpp).
+class FeatureBundle {
+ public:
+  /// `gate_px`: a new observation is kept only if the track's point, at the frame's pose before adjustment,
+  /// reprojects within it (times the feature's scale) in both images [px].
+  FeatureBundle(const RectifiedStereo& stereo, const FeatureOdometryConfig& config, const BundleWindowConfig& bundle,
+                double gate_px);
+  ~FeatureBundle();
+  /// Adds tracked frame `number`: its features matched to those of the last window_links frames (extending
+  /// their tracks), then the window adjusted; frame.T_world_camera becomes the adjusted pose.
+  void Refine(const std::shared_ptr<const FeatureKeyframe>& current, size_t number, FeatureOdometryFrame& frame,
+              BundleWindowResult& result);
+  /// The adjusted pose of the tracked frame before the last one, if the window holds it.
+  const Pose* RefinedPrevious() const;
+
+ private:
+  struct State;
+  RectifiedStereo stereo_;
+  FeatureOdometryConfig config_;
+  BundleWindowConfig bundle_;
+  double gate_px_;
   std::unique_ptr<State> state_;
 };
 
