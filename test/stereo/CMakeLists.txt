@@ -14,6 +14,9 @@ if(TARGET voxfuse_stereo_mapping)
   # EstimationFromStereo's window refinement (a private header of stereo/mapping), synthetic, fast
   voxfuse_add_test(test_pose_window SOURCES test_pose_window.cpp DEPS voxfuse::stereo_mapping voxfuse::core)
   target_include_directories(test_pose_window PRIVATE ${PROJECT_SOURCE_DIR}/stereo/mapping)
+  # AdjustmentFromStereo's bundle adjustment (a private header of stereo/mapping), synthetic, fast
+  voxfuse_add_test(test_bundle_window SOURCES test_bundle_window.cpp DEPS voxfuse::stereo_mapping voxfuse::core)
+  target_include_directories(test_bundle_window PRIVATE ${PROJECT_SOURCE_DIR}/stereo/mapping)
   # FeatureOdometry on synthetic pairs (tracked, lost, refused settings), fast
   voxfuse_add_test(test_feature_odometry SOURCES test_feature_odometry.cpp
     DEPS voxfuse::stereo_mapping voxfuse::stereo voxfuse::io voxfuse::core)
