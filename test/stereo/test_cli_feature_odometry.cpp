@@ -1,5 +1,6 @@
-// The 2D-matching pipelines through voxfuse stereo on the real clips: ReconstructionFromStereo (2D features + PnP)
-// and EstimationFromStereo (the same + least squares over a window of poses). Drift on both KITTI clips, the
+// The 2D-matching pipelines through voxfuse stereo on the real clips: ReconstructionFromStereo (2D features + PnP),
+// EstimationFromStereo (the same + least squares over a window of poses) and AdjustmentFromStereo (the same front
+// end + bundle adjustment of a window of poses and tracked points). Drift on both KITTI clips, the
 // static EuRoC sensor, per-frame figures of merit, and poses independent of the thread count.
 #include "cli_run.hpp"
 #include "stereo_test_util.hpp"
@@ -31,8 +32,9 @@ std::string ReadAll(const fs::path& file) {
 }
 
 // The whole 20-frame clip, no frame lost. Bars from the measurement (bench/stereo/RESULTS.md, 2026-12-22):
-// kitti06 1.39 % (Reconstruction) and 1.42 % (Estimation) of 22.7 m, so 2.5 % leaves room for a different OpenCV
-// build's ORB / RANSAC; the best-pipeline bar is 1.5 %, which both meet here.
+// kitti06 1.39 % (Reconstruction) and 1.42 % (Estimation) of 22.7 m (with the measured disparity offset 1.01 /
+// 1.10 %, Adjustment 1.13 %), so 2.5 % leaves room for a different OpenCV build's ORB / RANSAC; the issue's
+// best-pipeline bar is 1.5 %, which all three meet here.
 TEST_P(CliFeatureOdometry, Kitti06Drift) {
   VOXFUSE_REQUIRE_DATA("stereo_vo_kitti06");
   const auto dir = Scratch("cli_feature_k06");
@@ -48,8 +50,9 @@ TEST_P(CliFeatureOdometry, Kitti06Drift) {
 
 // kitti01 (mostly distant structure, median feature disparity 5-13 px): 5.80 % / 5.26 % with the calib.txt as
 // read, whose P0/P1 miss a disparity offset of ~0.85 px (every step 3-10 % too long); with the offset the CLI
-// measures from the first 10 frames (--disparity-offset auto) 2.0-2.7 % (RESULTS.md, 2026-12-22). The bar, 3.5 %,
-// fails without the offset; the best-pipeline 1.5 % is not reached here.
+// measures from the first 10 frames (--disparity-offset auto) 2.0-2.7 % (RESULTS.md, 2026-12-22), and 1.55 % with
+// the bundle adjustment (AdjustmentFromStereo). The bar, 3.5 %, fails without the offset; the issue's
+// best-pipeline 1.5 % is not reached here.
 TEST_P(CliFeatureOdometry, Kitti01Drift) {
   VOXFUSE_REQUIRE_DATA("stereo_vo_kitti01");
   const auto dir = Scratch("cli_feature_k01");
@@ -62,7 +65,7 @@ TEST_P(CliFeatureOdometry, Kitti01Drift) {
 }
 
 // The EuRoC sensor is static over the 25 pairs: the bars, 1 cm and 0.2 deg (measured 2.8 mm, 0.11 deg
-// Reconstruction; 3.1 mm, 0.17 deg Estimation).
+// Reconstruction; 3.1 mm, 0.17 deg Estimation; 3.1 mm, 0.16 deg Adjustment).
 TEST_P(CliFeatureOdometry, EurocStaticSensorStaysPut) {
   VOXFUSE_REQUIRE_DATA("euroc_v101_stereo_imu");
   const auto dir = Scratch("cli_feature_euroc");
@@ -103,6 +106,7 @@ TEST_P(CliFeatureOdometry, ThreadsGiveIdenticalPosesAndFiguresOfMerit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Pipelines, CliFeatureOdometry,
-                         ::testing::Values(std::string("ReconstructionFromStereo"), std::string("EstimationFromStereo")));
+                         ::testing::Values(std::string("ReconstructionFromStereo"), std::string("EstimationFromStereo"),
+                                           std::string("AdjustmentFromStereo")));
 
 }  // namespace

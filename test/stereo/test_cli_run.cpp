@@ -58,6 +58,36 @@ TEST(CliRun, PipelineFileEqualsThePipelineName) {
   EXPECT_NE(ReadAll(strided / "poses.txt"), first_two);
 }
 
+// AdjustmentFromStereo (PnP chain + bundle adjustment of the last 5 poses) on kitti01's first 8 frames (7.0 m):
+// no frame lost, and the window adjusts every frame after the first (observations in, robust cost down). Drift
+// measured 2026-12-22: 1.55 % with the adjustment, 2.50 % (EstimationFromStereo) and 2.66 %
+// (ReconstructionFromStereo) without, same front end and offset; the 2.2 % bar leaves 0.65 points for another
+// OpenCV build's ORB / RANSAC and fails the PnP chain alone, so it checks that the adjustment does its part.
+TEST(CliRun, AdjustmentFromStereoShortClip) {
+  VOXFUSE_REQUIRE_DATA("stereo_vo_kitti01");
+  const auto dir = voxfuse::test::ScratchDir("cli_run_adjustment");
+  const RunResult r = RunCli("run AdjustmentFromStereo --kitti " +
+                             voxfuse::test::DataPath("stereo_vo_kitti01").string() +
+                             " --frames 8 --threads 2 --json --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(JsonField(r.output, "frames"), 8.0);
+  EXPECT_EQ(JsonField(r.output, "lost_frames"), 0.0);
+  EXPECT_LT(JsonField(r.output, "drift_percent"), 2.2);
+  EXPECT_LT(JsonField(r.output, "max_rotation_error_deg"), 0.5);  // measured 0.19 deg
+  std::ifstream fom(dir / "fom.jsonl");
+  std::string line;
+  size_t lines = 0;
+  while (std::getline(fom, line)) {
+    const size_t window = line.find("\"window\": {");
+    ASSERT_NE(window, std::string::npos) << line;
+    const std::string merit = line.substr(window);
+    if (lines++ == 0) continue;  // the first frame has nothing to adjust
+    EXPECT_GT(JsonField(merit, "observations"), 100.0) << line;  // measured 120-535 (2-5 poses)
+    EXPECT_LT(JsonField(merit, "cost"), JsonField(merit, "initial_cost")) << line;
+  }
+  EXPECT_EQ(lines, 8u);
+}
+
 TEST(CliRun, BadFilesAndOptionsAreNamed) {
   const auto dir = voxfuse::test::ScratchDir("cli_run_bad");
   const fs::path bad = dir / "bad.yaml";
@@ -75,6 +105,7 @@ TEST(CliRun, BadFilesAndOptionsAreNamed) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("Nope"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("EstimationFromStereo"), std::string::npos) << r.output;  // the shipped ones are listed
+  EXPECT_NE(r.output.find("AdjustmentFromStereo"), std::string::npos) << r.output;
   r = RunCli("run " + (kPipelines / "SdfTrackingFromStereo.yaml").string() + " --kitti " + dir.string() +
              " --set nodot --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);

@@ -107,6 +107,7 @@ TEST(CliStereo, BadInputIsNamed) {
   EXPECT_NE(r.output.find("DenseRegistrationFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("ReconstructionFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("EstimationFromStereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("AdjustmentFromStereo"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("SparseRegistrationFromStereo"), std::string::npos) << r.output;
   r = RunCli("stereo --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2);

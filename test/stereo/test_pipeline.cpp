@@ -21,7 +21,8 @@ using test::ExpectErrorWith;
 
 const fs::path kPipelines = VOXFUSE_PIPELINES;
 const char* const kShipped[] = {"SdfTrackingFromStereo",    "DenseRegistrationFromStereo", "RegistrationFromStereo",
-                                "SparseRegistrationFromStereo", "ReconstructionFromStereo", "EstimationFromStereo"};
+                                "SparseRegistrationFromStereo", "ReconstructionFromStereo", "EstimationFromStereo",
+                                "AdjustmentFromStereo"};
 
 RectifiedStereo Rig() {  // KITTI 06's rectified rig
   RectifiedStereo s;
