@@ -14,6 +14,10 @@ set(BUILD_SHARED_LIBS ${_voxfuse_shared_libs})  # FindOpenVDB.cmake sets it ON (
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d features2d video)
 # YAML files (EuRoC calibration, pipeline files).
 find_package(yaml-cpp REQUIRED)
+# Ceres: AdjustmentFromStereo's bundle adjustment (stereo/mapping/bundle_window.cpp, a private dependency of
+# stereo_mapping). Found here, at the top level, so a static build's targets that link stereo_mapping see
+# Ceres::ceres in every directory.
+find_package(Ceres REQUIRED)
 
 # PCL (test oracle and benchmark peer only) pulls in Debian's VTK, whose exported targets name MPI::MPI_C:
 # find MPI (it needs the C language) here, at the top level, so find_package(PCL) works in any subdirectory.

@@ -11,8 +11,6 @@ target_include_directories(voxfuse_stereo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sr
 # registration (and recognition: keypoints, SHOT, RANSAC for the keypoint pipelines; Ceres for the bundle
 # adjustment), so the matcher itself stays on core.
 if(TARGET voxfuse_tracking)
-  # Ceres: AdjustmentFromStereo's bundle adjustment (stereo/mapping/bundle_window.cpp)
-  find_package(Ceres REQUIRED)
   file(GLOB stereo_mapping_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mapping/*.cpp)
   voxfuse_add_library(stereo_mapping
     SOURCES ${stereo_mapping_sources}
