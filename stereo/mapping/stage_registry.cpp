@@ -30,6 +30,8 @@ const std::vector<StageImplementation>& StageImplementations() {
        detail::MakePoseWindowStage},
       {"elevation_fusion", "a tracked frame's stereo points into the elevation map (dem.tif), weighted by their "
        "height variance", detail::MakeElevationFusionStage},
+      {"bundle_adjustment", "bundle adjustment (Ceres) of the last poses and their tracked features' points, stereo reprojection",
+       detail::MakeBundleAdjustmentStage},
   };
   return table;
 }
