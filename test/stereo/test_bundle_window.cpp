@@ -204,7 +204,9 @@ TEST(BundleWindow, WrongObservationsAreRejected) {
   EXPECT_LT(r.rejected, 2 * wrong.size());
   for (size_t k = 0; k < s.tracks.size(); ++k)
     for (const BundleObservation& o : s.tracks[k].observations)
-      if (k % 10 != 0) EXPECT_TRUE(o.inlier) << "clean track " << k << " lost an observation";
+      if (k % 10 != 0) {
+        EXPECT_TRUE(o.inlier) << "clean track " << k << " lost an observation";
+      }
   for (size_t i = 1; i < poses.size(); ++i) {
     const Eigen::Matrix<double, 6, 1> e = ErrorOf(s.truth[i], poses[i]);
     EXPECT_LT(e.dot(covariances[i].ldlt().solve(e)), 2 * 22.46) << "pose " << i << " error " << e.transpose();
