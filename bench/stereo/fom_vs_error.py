@@ -33,7 +33,7 @@ CLIPS = ["kitti01", "kitti06"]
 # bad, -1: a low value is bad), so the AUC is not flattered by picking the better side on the data. The first
 # matching rule wins; a figure with no rule is reported with direction '?' and scored as +1.
 DIRECTION_RULES = [
-    ("step_change", +1), ("seconds", +1), ("iterations", +1), ("rmse", +1), ("distance", +1), ("sdf", +1), ("cost", +1),
+    ("prediction_miss", +1), ("seconds", +1), ("iterations", +1), ("rmse", +1), ("distance", +1), ("sdf", +1), ("cost", +1),
     ("gated", +1), ("fraction", -1), ("percent", -1), ("inlier", -1), ("matches", -1), ("count", -1),
     ("points", -1), ("pixels", -1), ("voxel_updates", -1), ("keypoints", -1), ("descriptors", -1),
     ("confidence", -1), ("constraints", -1), ("candidates", -1), ("success", -1), ("converged", -1),
@@ -102,20 +102,6 @@ def read_fom(path):
     return frames
 
 
-def add_step_change(fom, estimate):
-    """A figure from the estimated poses alone (no ground truth; a monitor can compute it): how much step k
-    differs from step k-1, the constant-velocity prediction's miss. "pose.step_change_m" / "_deg", frames k >= 2.
-    At 10 Hz a car's true step changes little, so a large change points at a wrong step (or a wrong previous one)."""
-    for k in range(2, len(estimate)):
-        if k not in fom:
-            continue
-        before = np.linalg.inv(estimate[k - 2]) @ estimate[k - 1]
-        now = np.linalg.inv(estimate[k - 1]) @ estimate[k]
-        change = np.linalg.inv(before) @ now
-        fom[k]["pose.step_change_m"] = float(np.linalg.norm(change[:3, 3]))
-        fom[k]["pose.step_change_deg"] = rotation_angle_deg(change[:3, :3])
-
-
 def run_pipeline(voxfuse, clip_dir, pipeline, out_dir, threads, offset):
     os.makedirs(out_dir, exist_ok=True)
     cmd = [voxfuse, "stereo", "--kitti", clip_dir, "--pipeline", pipeline, "--out", out_dir, "--json",
@@ -148,7 +134,6 @@ def load(args):
             if len(estimate) != len(truth):
                 sys.exit(f"{run_dir}/poses.txt: {len(estimate)} poses, ground truth has {len(truth)}")
             fom = read_fom(os.path.join(run_dir, "fom.jsonl"))
-            add_step_change(fom, estimate)
             for k, (t_err, step, r_err) in enumerate(step_errors(estimate, truth), 1):
                 if k not in fom:
                     sys.exit(f"{run_dir}/fom.jsonl: no line for frame {k}")
@@ -445,14 +430,14 @@ def main():
     rows = []
     for pipeline in PIPELINES:
         group = [r for r in records if r["pipeline"] == pipeline]
-        late = ("jump.", "pose.")  # figures that need earlier frames: scored on frames k >= 2
+        late = ("jump.", "motion.")  # figures that need earlier frames: scored on frames k >= 2
         rows += [row for row in analyse(records, pipeline, group) if not row["fom"].startswith(late)]
         rows += [row for row in analyse(records, pipeline, [r for r in group if r["frame"] >= 2])
                  if row["fom"].startswith(late)]
     # Figures every pipeline reports, pooled over all six (does one threshold work for any tracker?).
-    rows += [row for row in analyse(records, "all six", records) if not row["fom"].startswith(("jump.", "pose."))]
+    rows += [row for row in analyse(records, "all six", records) if not row["fom"].startswith(("jump.", "motion."))]
     rows += [row for row in analyse(records, "all six", [r for r in records if r["frame"] >= 2])
-             if row["fom"].startswith("pose.")]
+             if row["fom"].startswith("motion.")]
 
     lines = ["| clip | pipeline | failed steps | of | max t err [% step] | max rot err [deg] |",
              "|---|---|---:|---:|---:|---:|"]
@@ -466,7 +451,7 @@ def main():
     pooled = ("disparity.matched_fraction", "disparity.mean_confidence", "registration.used_fraction",
               "fusion.pixels", "registration.seconds")
     short = [r for r in rows if r["fom"].replace("jump.", "") in HEADLINE.get(r["group"], []) or
-             r["fom"].startswith("pose.") or
+             r["fom"].startswith("motion.") or
              (r["group"] == "all six" and r["fom"] in pooled)]
     report = (f"Failed step: translation error > {100 * args.fail_translation:g} % of the true step or rotation "
               f"error > {args.fail_rotation_deg:g} deg.\n\n" + failures + "\nHeadline figures:\n\n" + table(short) +
@@ -485,7 +470,7 @@ def main():
                                                                    for n in names])
     os.replace(tmp, os.path.join(args.out, "fom_vs_error.csv"))
     panels = [(pl, name) for pl in PIPELINES
-              for name in ["disparity.matched_fraction"] + HEADLINE[pl] + ["pose.step_change_m"]]
+              for name in ["disparity.matched_fraction"] + HEADLINE[pl] + ["motion.prediction_miss_m"]]
     write_atomically(os.path.join(args.out, "fom_vs_error.png"),
                      scatter_png(records, panels, args.fail_translation, args.fail_rotation_deg), "wb")
     print(f"wrote {args.out}/fom_vs_error.md, .csv, .png", file=sys.stderr)
