@@ -12,7 +12,7 @@ E = (G_{k-1}^-1 G_k)^-1 (P_{k-1}^-1 P_k); translation error |t(E)| [m], rotation
 A step FAILED when |t(E)| > 10 % of the ground-truth step or angle(E) > 0.5 deg (see --fail-* and RESULTS.md).
 
   /usr/bin/python3 bench/stereo/fom_vs_error.py --voxfuse build/cli/voxfuse --runs /tmp/fom_runs --out /tmp/fom
-  (runs the 12 pipelines once, about 2 min; later calls read the saved outputs in --runs; --rerun runs again)
+  (runs the 14 pipelines once, about 2 min; later calls read the saved outputs in --runs; --rerun runs again)
 """
 import argparse
 import csv
@@ -26,7 +26,8 @@ import zlib
 import numpy as np
 
 PIPELINES = ["SdfTrackingFromStereo", "DenseRegistrationFromStereo", "RegistrationFromStereo",
-             "SparseRegistrationFromStereo", "ReconstructionFromStereo", "EstimationFromStereo"]
+             "SparseRegistrationFromStereo", "ReconstructionFromStereo", "EstimationFromStereo",
+             "AdjustmentFromStereo"]
 CLIPS = ["kitti01", "kitti06"]
 
 # Which way a figure points to trouble, fixed from its meaning before looking at any result (+1: a high value is
@@ -401,6 +402,7 @@ HEADLINE = {
     "ReconstructionFromStereo": ["registration.used_fraction", "registration.reprojection_rmse_px",
                                  "registration.fundamental_inliers"],
     "EstimationFromStereo": ["registration.used_fraction", "registration.reprojection_rmse_px", "window.cost"],
+    "AdjustmentFromStereo": ["registration.used_fraction", "registration.reprojection_rmse_px", "window.cost"],
 }
 
 
@@ -434,9 +436,9 @@ def main():
         rows += [row for row in analyse(records, pipeline, group) if not row["fom"].startswith(late)]
         rows += [row for row in analyse(records, pipeline, [r for r in group if r["frame"] >= 2])
                  if row["fom"].startswith(late)]
-    # Figures every pipeline reports, pooled over all six (does one threshold work for any tracker?).
-    rows += [row for row in analyse(records, "all six", records) if not row["fom"].startswith(("jump.", "motion."))]
-    rows += [row for row in analyse(records, "all six", [r for r in records if r["frame"] >= 2])
+    # Figures every pipeline reports, pooled over all pipelines (does one threshold work for any tracker?).
+    rows += [row for row in analyse(records, "all", records) if not row["fom"].startswith(("jump.", "motion."))]
+    rows += [row for row in analyse(records, "all", [r for r in records if r["frame"] >= 2])
              if row["fom"].startswith("motion.")]
 
     lines = ["| clip | pipeline | failed steps | of | max t err [% step] | max rot err [deg] |",
@@ -452,7 +454,7 @@ def main():
               "fusion.pixels", "registration.seconds")
     short = [r for r in rows if r["fom"].replace("jump.", "") in HEADLINE.get(r["group"], []) or
              r["fom"].startswith("motion.") or
-             (r["group"] == "all six" and r["fom"] in pooled)]
+             (r["group"] == "all" and r["fom"] in pooled)]
     report = (f"Failed step: translation error > {100 * args.fail_translation:g} % of the true step or rotation "
               f"error > {args.fail_rotation_deg:g} deg.\n\n" + failures + "\nHeadline figures:\n\n" + table(short) +
               "\nEvery figure:\n\n" + table(rows))
