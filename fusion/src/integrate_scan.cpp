@@ -278,6 +278,167 @@ struct ScanKernel {
   }
 };
 
+/// Owner (0 .. parts-1) of a merge cell or a block: the thread that merges its returns (pass 0b) or buckets its
+/// pieces (pass 2). Ownership by position keeps each result a function of the positions alone.
+inline unsigned HashClass(const openvdb::Coord& c, unsigned parts) {
+  if (parts <= 1) return 0;
+  const auto h = static_cast<std::uint32_t>(c.x()) * 73856093u ^ static_cast<std::uint32_t>(c.y()) * 19349663u ^
+                 static_cast<std::uint32_t>(c.z()) * 83492791u;
+  return (h >> 16) % parts;
+}
+
+/// The merged rays of the cells of one hash class, in order of their first return.
+struct Merged {
+  fusion_detail::VoxelIndex index;
+  std::vector<Eigen::Vector3d> sum;    // sum of the returns, sensor frame [m]
+  std::vector<float> count;            // returns merged
+  std::vector<Eigen::Vector3f> color;  // colour sum
+};
+
+constexpr std::uint32_t kNoRay = 0xffffffffu;
+
+/// Pass 0b for class `me`: merges the returns listed in lists[t][me] (t < parts, the threads of pass 0a, so in
+/// point order) per merge cell; ray_at[first return] = the ray's id in `m`. Returns the number of returns merged.
+size_t MergeClass(const PointCloud& points, const std::vector<openvdb::Coord>& key,
+                  const std::vector<std::vector<std::vector<std::uint32_t>>>& lists, unsigned parts, unsigned me,
+                  bool color, Merged& m, std::vector<std::uint32_t>& ray_at) {
+  size_t own = 0;
+  for (unsigned t = 0; t < parts; ++t) own += lists[t][me].size();
+  m.index = fusion_detail::VoxelIndex(own / 2 + 64);
+  for (unsigned t = 0; t < parts; ++t)
+    for (std::uint32_t i : lists[t][me]) {
+      const std::uint32_t id = m.index.Insert(key[i]);
+      const Eigen::Vector3d& p = points.points[i];
+      if (id == m.sum.size()) {
+        m.sum.push_back(p), m.count.push_back(1.0f), ray_at[i] = id;
+        if (color) m.color.push_back(points.colors[i]);
+      } else {
+        m.sum[id] += p, m.count[id] += 1.0f;
+        if (color) m.color[id] += points.colors[i];
+      }
+    }
+  return own;
+}
+
+/// Pieces one thread cut in pass 1, in ray order, keyed by the leaf of their midpoint.
+struct PieceList {
+  std::vector<Segment> segs;
+  std::vector<openvdb::Coord> keys;
+};
+
+/// What pass 1 needs to cut a merged ray into pieces.
+struct RayFrame {
+  Eigen::Matrix3d R;           // sensor to world rotation
+  double inv_vs = 0, trunc_vox = 0;
+  float t_start_carve = 0;     // [voxels]
+  bool space_carving = false;
+  openvdb::Coord base;         // the sensor's voxel
+  float o_f[3] = {0, 0, 0};    // sensor position relative to base [voxels]
+};
+
+/// Pass 1 for one merged ray (mean `p` of `weight` returns, sensor frame): its pieces go to out[c], c the hash
+/// class of their key leaf's block.
+void CutRay(const RayFrame& f, const Eigen::Vector3d& p, float weight, std::uint32_t ray, unsigned parts,
+            std::vector<PieceList>& out) {
+  const double r = p.norm();
+  if (!(r > 0.0)) return;  // returns on both sides of the sensor's voxel averaging to it: no direction
+  const Eigen::Vector3d dir = f.R * (p / r);
+  Segment s;
+  for (int k = 0; k < 3; ++k) s.dir[k] = static_cast<float>(dir[k]);
+  s.range = static_cast<float>(r * f.inv_vs);
+  s.weight = weight;
+  s.ray = ray;
+  // The mean of returns beyond min_range can lie a little nearer: the carved interval still starts at the latest
+  // at the return.
+  const float t0 = f.space_carving ? std::min(f.t_start_carve, s.range)
+                                   : std::max(0.0f, static_cast<float>(r * f.inv_vs - f.trunc_vox));
+  const float t1 = static_cast<float>(r * f.inv_vs + f.trunc_vox);
+  SplitRay(t0, t1, s.range, [&](float ta, float tb, std::uint32_t flags) {
+    s.ta = ta, s.tb = tb, s.flags = flags;
+    const float tm = 0.5f * (ta + tb);
+    const openvdb::Coord leaf((f.base.x() + FloorInt(f.o_f[0] + tm * s.dir[0] + 0.5f)) & ~(kLeafDim - 1),
+                              (f.base.y() + FloorInt(f.o_f[1] + tm * s.dir[1] + 0.5f)) & ~(kLeafDim - 1),
+                              (f.base.z() + FloorInt(f.o_f[2] + tm * s.dir[2] + 0.5f)) & ~(kLeafDim - 1));
+    PieceList& l = out[HashClass(openvdb::Coord(leaf.x() & kBlockMask, leaf.y() & kBlockMask, leaf.z() & kBlockMask),
+                                 parts)];
+    l.segs.push_back(s);
+    l.keys.push_back(leaf);
+  });
+}
+
+/// The pieces of the blocks of one hash class, bucketed for pass 3.
+struct ClassBuckets {
+  std::vector<openvdb::Coord> origins;                 // key leaves by id (first-touch order)
+  std::vector<std::uint32_t> start;                    // key leaf l's pieces: ordered[start[l], start[l + 1])
+  std::vector<Segment> ordered;                        // pieces by key leaf, each leaf's in ray order
+  std::vector<std::uint32_t> block_start;              // block b's key leaves: leaves[block_start[b], ...[b + 1])
+  std::vector<std::uint32_t> leaves;                   // key leaves by block, in a fixed order within a block
+  std::vector<openvdb::Coord> blocks;                  // block origins
+};
+
+/// Counting-sort offsets: items with key k go to [start[k], start[k + 1]), keys in [0, n_keys).
+std::vector<std::uint32_t> Offsets(const std::vector<std::uint32_t>& key_of, size_t n_keys) {
+  std::vector<std::uint32_t> start(n_keys + 1, 0);
+  for (std::uint32_t k : key_of) ++start[k + 1];
+  for (size_t k = 0; k < n_keys; ++k) start[k + 1] += start[k];
+  return start;
+}
+
+/// Pass 2 for class `me`: dense ids for its key leaves, their pieces in ray order (lists[t][me], t < parts, the
+/// threads of pass 1, which cut rays in order), the leaves grouped by block. Frees the lists it read.
+void BucketClass(std::vector<std::vector<PieceList>>& all, unsigned parts, unsigned me, ClassBuckets& out) {
+  size_t total = 0;
+  for (unsigned t = 0; t < parts; ++t) total += all[t][me].segs.size();
+  fusion_detail::LeafIndex index(total / 8 + 64);
+  std::vector<std::uint32_t> leaf_of(total);
+  {
+    size_t q = 0;
+    openvdb::Coord last = openvdb::Coord::max();
+    std::uint32_t last_id = 0;
+    for (unsigned t = 0; t < parts; ++t)
+      for (const openvdb::Coord& key : all[t][me].keys) {
+        if (key != last) last = key, last_id = index.Insert(key);
+        leaf_of[q++] = last_id;
+      }
+  }
+  out.origins = index.TakeOrigins();
+  const size_t n_leaves = out.origins.size();
+  out.start = Offsets(leaf_of, n_leaves);
+  out.ordered.resize(total);
+  {
+    std::vector<std::uint32_t> next(out.start.begin(), out.start.end() - 1);
+    size_t q = 0;
+    for (unsigned t = 0; t < parts; ++t) {
+      for (const Segment& s : all[t][me].segs) out.ordered[next[leaf_of[q++]]++] = s;
+      all[t][me] = PieceList();
+    }
+  }
+  // Key leaves grouped by block (blocks in first-touch order).
+  fusion_detail::CoordIndex<4> blocks(n_leaves / 4 + 64);
+  std::vector<std::uint32_t> block_of(n_leaves);
+  for (size_t l = 0; l < n_leaves; ++l) {
+    const openvdb::Coord& o = out.origins[l];
+    block_of[l] = blocks.Insert(openvdb::Coord(o.x() & kBlockMask, o.y() & kBlockMask, o.z() & kBlockMask));
+  }
+  out.blocks = blocks.TakeOrigins();
+  out.block_start = Offsets(block_of, out.blocks.size());
+  out.leaves.resize(n_leaves);
+  {
+    std::vector<std::uint32_t> next(out.block_start.begin(), out.block_start.end() - 1);
+    for (std::uint32_t l = 0; l < n_leaves; ++l) out.leaves[next[block_of[l]]++] = l;
+  }
+  // A block's key leaves in a fixed order by their position in it, not by first touch: the order in which
+  // overlapping neighbourhoods update a voxel then depends on geometry alone, so a scan cut to a region (a
+  // distributed tile) rounds its voxels exactly as the whole scan does.
+  const auto position = [&](std::uint32_t l) {
+    const openvdb::Coord& o = out.origins[l];
+    return ((o.x() >> 3) & 1) * 4 + ((o.y() >> 3) & 1) * 2 + ((o.z() >> 3) & 1);
+  };
+  for (size_t b = 0; b < out.blocks.size(); ++b)
+    std::sort(out.leaves.begin() + out.block_start[b], out.leaves.begin() + out.block_start[b + 1],
+              [&](std::uint32_t p, std::uint32_t q) { return position(p) < position(q); });
+}
+
 /// Inserts the leaves created by one colour that received an active voxel; frees the rest. Serial.
 void CommitLeaves(Volume& volume, std::vector<NewLeaf>& created) {
   auto& tree = volume.grid().tree();
@@ -313,200 +474,101 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   Validate(fn, volume, points_sensor, T_world_sensor, config);
   const int threads = fusion_detail::ThreadCount(config.num_threads);
   const double vs = volume.voxel_size_m(), inv_vs = 1.0 / vs;
-  const double trunc_vox = volume.truncation_m() * inv_vs;
   const Eigen::Vector3d o_idx = T_world_sensor.translation() * inv_vs;
-  const openvdb::Coord base(FloorInt(o_idx.x()), FloorInt(o_idx.y()), FloorInt(o_idx.z()));
-  const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(base.x(), base.y(), base.z());
-  const Eigen::Matrix3d R = T_world_sensor.linear();
-  const float t_start_carve = static_cast<float>(config.min_range_m * inv_vs);
-  const float o_f[3] = {static_cast<float>(o_rel.x()), static_cast<float>(o_rel.y()), static_cast<float>(o_rel.z())};
+  RayFrame frame;
+  frame.R = T_world_sensor.linear();
+  frame.inv_vs = inv_vs;
+  frame.trunc_vox = volume.truncation_m() * inv_vs;
+  frame.t_start_carve = static_cast<float>(config.min_range_m * inv_vs);
+  frame.space_carving = config.space_carving;
+  frame.base = openvdb::Coord(FloorInt(o_idx.x()), FloorInt(o_idx.y()), FloorInt(o_idx.z()));
+  const Eigen::Vector3d o_rel = o_idx - Eigen::Vector3d(frame.base.x(), frame.base.y(), frame.base.z());
+  for (int k = 0; k < 3; ++k) frame.o_f[k] = static_cast<float>(o_rel[k]);
+  // Everything a ray may touch (band, corners, leaf rounding) must stay inside the index range.
+  const auto reach = [&](double far) { return far + volume.truncation_m() + 2.0 * kLeafDim * vs; };
+  const auto reach_ok = [&](double far) {
+    const Eigen::Vector3d o = T_world_sensor.translation();
+    return fusion_detail::InRange(o + Eigen::Vector3d::Constant(reach(far)), inv_vs) &&
+           fusion_detail::InRange(o - Eigen::Vector3d::Constant(reach(far)), inv_vs);
+  };
 
-  // Pass 0a (parallel): the merge cell of every valid return (finite, range > 0 and within the limits), and the
-  // farthest range, so the index range is checked before anything is written.
+  // Passes 0-2 touch only this call's buffers (the volume is written from pass 3 on), in one parallel region.
+  // Work is owned by a hash of the position (merge cell in 0b, block in 2) and every list is read in point or
+  // ray order, so no result depends on the thread count.
   const long long n = static_cast<long long>(points_sensor.size());
   constexpr int kInvalid = std::numeric_limits<int>::min();  // x of the key of a skipped point
-  std::vector<openvdb::Coord> key(static_cast<size_t>(n));
-  double far = 0.0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : far)
-  for (long long i = 0; i < n; ++i) {
-    const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
-    const double r = p.norm();
-    openvdb::Coord& c = key[static_cast<size_t>(i)];
-    c.x() = kInvalid;
-    if (!p.allFinite() || !(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;  // r = 0: no direction
-    far = std::max(far, r);
-    const Eigen::Vector3d e = (o_idx + R * p * inv_vs) * kMergeCells;
-    if (e.cwiseAbs().maxCoeff() < fusion_detail::kMaxIndex)
-      c = openvdb::Coord(FloorInt(e.x() + 0.5), FloorInt(e.y() + 0.5), FloorInt(e.z() + 0.5));
-  }
-  {
-    // Everything a ray may touch (band, corners, leaf rounding) must stay inside the index range.
-    const double reach = far + volume.truncation_m() + 2.0 * kLeafDim * vs;
-    const Eigen::Vector3d o = T_world_sensor.translation();
-    Require(fusion_detail::InRange(o + Eigen::Vector3d::Constant(reach), inv_vs) &&
-                fusion_detail::InRange(o - Eigen::Vector3d::Constant(reach), inv_vs),
-            fn + ": the scan (up to " + std::to_string(reach) +
-                " m from the sensor) reaches beyond the volume's index range");
-  }
-
-  // Pass 0b (parallel over a hash of the cell): the returns ending in one merge cell (2/3 of a voxel) become one
-  // ray to their mean, weighted by their count. Near a spinning lidar most returns share their cell (the pair
-  // log: 1.9 per cell at 5 cm, 3.1 at 10 cm) and a ray's band costs the same whatever its weight. Each thread
-  // owns a share of the cells and sums its returns in point order; the rays are then ordered by their first
-  // return, so the result does not depend on the thread count.
   const bool color = config.integrate_color;
-  struct Merged {
-    fusion_detail::VoxelIndex index;
-    std::vector<Eigen::Vector3d> sum;     // sum of the returns, sensor frame [m]
-    std::vector<float> count;             // returns merged
-    std::vector<Eigen::Vector3f> color;   // colour sum
-    std::vector<std::uint32_t> first;     // index of the first return
-  };
-  std::vector<Merged> part(static_cast<size_t>(threads));
-#pragma omp parallel num_threads(threads)
+  std::vector<openvdb::Coord> key(static_cast<size_t>(n));
+  std::vector<std::uint32_t> ray_at(static_cast<size_t>(n));  // per return: its ray if it is the ray's first
+  const auto n_threads = static_cast<size_t>(threads);
+  std::vector<std::vector<std::vector<std::uint32_t>>> cell_points(n_threads);  // [thread][class] valid returns
+  std::vector<Merged> part(n_threads);
+  std::vector<std::vector<PieceList>> pieces(n_threads);  // [thread][class]
+  std::vector<ClassBuckets> buckets(n_threads);
+  std::vector<double> far_of(n_threads, 0.0);
+  std::vector<Eigen::Vector3f> colors(color ? static_cast<size_t>(n) : 0);  // mean colour per ray (first return)
+  unsigned n_classes = 1;
+  double far = 0.0;
+  size_t merged_points = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : merged_points)
   {
     const auto me = static_cast<unsigned>(omp_get_thread_num());
     const auto parts = static_cast<unsigned>(omp_get_num_threads());
-    Merged& m = part[me];
-    m.index = fusion_detail::VoxelIndex(static_cast<size_t>(n) / (2 * parts) + 64);
-    for (long long i = 0; i < n; ++i) {
-      const openvdb::Coord& c = key[static_cast<size_t>(i)];
-      if (c.x() == kInvalid) continue;
-      const auto h = static_cast<std::uint32_t>(c.x()) * 73856093u ^ static_cast<std::uint32_t>(c.y()) * 19349663u ^
-                     static_cast<std::uint32_t>(c.z()) * 83492791u;
-      if (parts > 1 && (h >> 16) % parts != me) continue;
-      const std::uint32_t id = m.index.Insert(c);
-      const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
-      if (id == m.sum.size()) {
-        m.sum.push_back(p), m.count.push_back(1.0f), m.first.push_back(static_cast<std::uint32_t>(i));
-        if (color) m.color.push_back(points_sensor.colors[static_cast<size_t>(i)]);
-      } else {
-        m.sum[id] += p, m.count[id] += 1.0f;
-        if (color) m.color[id] += points_sensor.colors[static_cast<size_t>(i)];
-      }
-    }
-  }
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> rays;  // (part, id) ordered by first return
-  {
-    size_t total = 0;
-    for (const Merged& m : part) total += m.sum.size();
-    rays.reserve(total);
-    std::vector<std::uint32_t> next(part.size(), 0);
-    for (size_t r = 0; r < total; ++r) {
-      size_t best = part.size();
-      for (size_t t = 0; t < part.size(); ++t)
-        if (next[t] < part[t].first.size() &&
-            (best == part.size() || part[t].first[next[t]] < part[best].first[next[best]]))
-          best = t;
-      rays.emplace_back(static_cast<std::uint32_t>(best), next[best]++);
-    }
-  }
-  IntegrationStats stats;
-  for (const Merged& m : part)
-    for (float c : m.count) stats.points += static_cast<size_t>(c);
-  if (stats.points == 0) return stats;
-  const auto n_rays = static_cast<long long>(rays.size());
-  std::vector<Eigen::Vector3f> colors(color ? rays.size() : 0);  // mean colour per ray
-
-  // Pass 1 (parallel, contiguous blocks in ray order): each ray's pieces, keyed by the leaf of their midpoint.
-  std::vector<std::vector<Segment>> segs_of(static_cast<size_t>(threads));
-  std::vector<std::vector<openvdb::Coord>> keys_of(static_cast<size_t>(threads));
-#pragma omp parallel num_threads(threads)
-  {
-    const auto me = static_cast<size_t>(omp_get_thread_num());
-    auto& segs = segs_of[me];
-    auto& keys = keys_of[me];
+    if (me == 0) n_classes = parts;
+    // Pass 0a: the merge cell of every valid return (finite, range > 0 and within the limits), listed by the
+    // cell's owner, and the farthest range.
+    auto& mine = cell_points[me];
+    mine.resize(parts);
 #pragma omp for schedule(static)
-    for (long long i = 0; i < n_rays; ++i) {
-      const auto g = static_cast<size_t>(i);
-      const Merged& m = part[rays[g].first];
-      const std::uint32_t id = rays[g].second;
-      const float weight = m.count[id];
-      const Eigen::Vector3d p = m.sum[id] / static_cast<double>(weight);
-      if (color) colors[g] = m.color[id] / weight;
+    for (long long i = 0; i < n; ++i) {
+      const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
       const double r = p.norm();
-      if (!(r > 0.0)) continue;  // returns on both sides of the sensor's voxel averaging to it: no direction
-      const Eigen::Vector3d dir = R * (p / r);
-      Segment s;
-      for (int k = 0; k < 3; ++k) s.dir[k] = static_cast<float>(dir[k]);
-      s.range = static_cast<float>(r * inv_vs);
-      s.weight = weight;
-      s.ray = static_cast<std::uint32_t>(g);
-      // The mean of returns beyond min_range can lie a little nearer: the carved interval still starts at the
-      // latest at the return.
-      const float t0 = config.space_carving ? std::min(t_start_carve, s.range)
-                                            : std::max(0.0f, static_cast<float>(r * inv_vs - trunc_vox));
-      const float t1 = static_cast<float>(r * inv_vs + trunc_vox);
-      SplitRay(t0, t1, s.range, [&](float ta, float tb, std::uint32_t flags) {
-        s.ta = ta, s.tb = tb, s.flags = flags;
-        const float tm = 0.5f * (ta + tb);
-        const int cx = base.x() + FloorInt(o_f[0] + tm * s.dir[0] + 0.5f);
-        const int cy = base.y() + FloorInt(o_f[1] + tm * s.dir[1] + 0.5f);
-        const int cz = base.z() + FloorInt(o_f[2] + tm * s.dir[2] + 0.5f);
-        segs.push_back(s);
-        keys.emplace_back(cx & ~(kLeafDim - 1), cy & ~(kLeafDim - 1), cz & ~(kLeafDim - 1));
-      });
+      openvdb::Coord& c = key[static_cast<size_t>(i)];
+      c.x() = kInvalid;
+      ray_at[static_cast<size_t>(i)] = kNoRay;
+      if (!p.allFinite() || !(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;  // r = 0: no direction
+      far_of[me] = std::max(far_of[me], r);
+      const Eigen::Vector3d e = (o_idx + frame.R * p * inv_vs) * kMergeCells;
+      if (e.cwiseAbs().maxCoeff() >= fusion_detail::kMaxIndex) continue;
+      c = openvdb::Coord(FloorInt(e.x() + 0.5), FloorInt(e.y() + 0.5), FloorInt(e.z() + 0.5));
+      mine[HashClass(c, parts)].push_back(static_cast<std::uint32_t>(i));
     }
-  }
-
-  // Pass 2 (serial): dense leaf ids in first-touch order, each leaf's pieces in ray order (counting sort), and
-  // the leaves grouped by colour, so the result does not depend on the thread count.
-  size_t total = 0;
-  for (const auto& s : segs_of) total += s.size();
-  fusion_detail::LeafIndex index(total / 8 + 64);
-  std::vector<std::uint32_t> leaf_of(total);
-  {
-    size_t q = 0;
-    openvdb::Coord last = openvdb::Coord::max();
-    std::uint32_t last_id = 0;
-    for (const auto& keys : keys_of)
-      for (const openvdb::Coord& key : keys) {
-        if (key != last) last = key, last_id = index.Insert(key);
-        leaf_of[q++] = last_id;
+    // Every thread sees the same maximum, so all skip the rest alike when the scan is out of range.
+    const double far_all = *std::max_element(far_of.begin(), far_of.begin() + parts);
+    if (me == 0) far = far_all;
+    if (reach_ok(far_all)) {
+      // Pass 0b: the returns ending in one merge cell (2/3 of a voxel) become one ray to their mean, weighted by
+      // their count. Near a spinning lidar most returns share their cell (the pair log: 1.9 per cell at 5 cm,
+      // 3.1 at 10 cm) and a ray's band costs the same whatever its weight.
+      merged_points += MergeClass(points_sensor, key, cell_points, parts, me, color, part[me], ray_at);
+#pragma omp barrier
+      // Pass 1 (contiguous blocks of returns): each ray, at its first return, cut into pieces keyed by leaf.
+      auto& lists = pieces[me];
+      lists.resize(parts);
+#pragma omp for schedule(static)
+      for (long long i = 0; i < n; ++i) {
+        const std::uint32_t id = ray_at[static_cast<size_t>(i)];
+        if (id == kNoRay) continue;
+        const Merged& m = part[HashClass(key[static_cast<size_t>(i)], parts)];
+        const float weight = m.count[id];
+        if (color) colors[static_cast<size_t>(i)] = m.color[id] / weight;
+        CutRay(frame, m.sum[id] / static_cast<double>(weight), weight, static_cast<std::uint32_t>(i), parts, lists);
       }
-    std::vector<std::vector<openvdb::Coord>>().swap(keys_of);
-  }
-  const std::vector<openvdb::Coord>& origins = index.origins();
-  const size_t n_leaves = origins.size();
-  std::vector<std::uint32_t> start(n_leaves + 1, 0);
-  for (std::uint32_t id : leaf_of) ++start[id + 1];
-  for (size_t l = 0; l < n_leaves; ++l) start[l + 1] += start[l];
-  std::vector<Segment> ordered(total);
-  {
-    std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
-    size_t q = 0;
-    for (auto& segs : segs_of) {
-      for (const Segment& s : segs) ordered[next[leaf_of[q++]]++] = s;
-      std::vector<Segment>().swap(segs);
+      // Pass 2: each block's pieces bucketed by key leaf, by the block's owner.
+      BucketClass(pieces, parts, me, buckets[me]);
     }
   }
-  // Key leaves grouped by block (blocks and their leaves in first-touch order), blocks by colour.
-  fusion_detail::CoordIndex<4> blocks(n_leaves / 4 + 64);
-  std::vector<std::uint32_t> block_of(n_leaves);
-  for (std::uint32_t l = 0; l < n_leaves; ++l)
-    block_of[l] = blocks.Insert(openvdb::Coord(origins[l].x() & kBlockMask, origins[l].y() & kBlockMask,
-                                               origins[l].z() & kBlockMask));
-  const size_t n_blocks = blocks.origins().size();
-  std::vector<std::uint32_t> block_start(n_blocks + 1, 0), leaves_by_block(n_leaves);
-  for (std::uint32_t b : block_of) ++block_start[b + 1];
-  for (size_t b = 0; b < n_blocks; ++b) block_start[b + 1] += block_start[b];
-  {
-    std::vector<std::uint32_t> next(block_start.begin(), block_start.end() - 1);
-    for (std::uint32_t l = 0; l < n_leaves; ++l) leaves_by_block[next[block_of[l]]++] = l;
-  }
-  // A block's key leaves in a fixed order by their position in it, not by first touch: the order in which
-  // overlapping neighbourhoods update a voxel then depends on geometry alone, so a scan cut to a region (a
-  // distributed tile) rounds its voxels exactly as the whole scan does.
-  const auto position = [&](std::uint32_t l) {
-    const openvdb::Coord& o = origins[l];
-    return ((o.x() >> 3) & 1) * 4 + ((o.y() >> 3) & 1) * 2 + ((o.z() >> 3) & 1);
-  };
-  for (size_t b = 0; b < n_blocks; ++b)
-    std::sort(leaves_by_block.begin() + block_start[b], leaves_by_block.begin() + block_start[b + 1],
-              [&](std::uint32_t p, std::uint32_t q) { return position(p) < position(q); });
-  std::array<std::vector<std::uint32_t>, 8> by_color;
-  for (std::uint32_t b = 0; b < n_blocks; ++b)
-    by_color[static_cast<size_t>(BlockColor(blocks.origins()[b]))].push_back(b);
+  Require(reach_ok(far), fn + ": the scan (up to " + std::to_string(reach(far)) +
+                             " m from the sensor) reaches beyond the volume's index range");
+  IntegrationStats stats;
+  stats.points = merged_points;
+  if (stats.points == 0) return stats;
+  std::vector<Merged>().swap(part);
+  // Blocks by colour, as (class, block).
+  std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 8> by_color;
+  for (std::uint32_t c = 0; c < n_classes; ++c)
+    for (std::uint32_t b = 0; b < buckets[c].blocks.size(); ++b)
+      by_color[static_cast<size_t>(BlockColor(buckets[c].blocks[b]))].emplace_back(c, b);
 
   // Pass 3 (parallel within a colour): each block's key leaves apply their pieces to their 3^3 neighbourhoods;
   // new leaves are inserted between colours.
@@ -514,8 +576,8 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   ScanKernel k;
   k.volume = &volume;
   k.colors = color ? &colors : nullptr;
-  k.base = base;
-  for (int i = 0; i < 3; ++i) k.origin[i] = o_f[i];
+  k.base = frame.base;
+  for (int i = 0; i < 3; ++i) k.origin[i] = frame.o_f[i];
   k.voxel = static_cast<float>(vs);
   k.trunc = static_cast<float>(volume.truncation_m());
   k.max_weight = config.max_weight;
@@ -523,34 +585,39 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   k.space_carving = config.space_carving;
   k.codec = volume.codec();
   k.background = volume.grid().background();
-  std::vector<std::vector<NewLeaf>> created(static_cast<size_t>(threads));
-  std::vector<std::vector<openvdb::Coord>> touched(static_cast<size_t>(threads));
-  size_t updates = 0;
-#pragma omp parallel num_threads(threads) reduction(+ : updates)
+  std::vector<std::vector<NewLeaf>> created(n_threads);
+  std::vector<std::vector<openvdb::Coord>> touched(n_threads);
+  size_t updates = 0, distinct = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : updates, distinct)
   {
-    const auto me = static_cast<size_t>(omp_get_thread_num());
+    const auto me = static_cast<unsigned>(omp_get_thread_num());
+    const auto parts = static_cast<unsigned>(omp_get_num_threads());
     for (const auto& color_blocks : by_color) {
       const long long m = static_cast<long long>(color_blocks.size());
 #pragma omp for schedule(dynamic, 1)
       for (long long j = 0; j < m; ++j) {
-        const std::uint32_t b = color_blocks[static_cast<size_t>(j)];
+        const ClassBuckets& cb = buckets[color_blocks[static_cast<size_t>(j)].first];
+        const std::uint32_t b = color_blocks[static_cast<size_t>(j)].second;
         BlockLeaves local;
         local.fill(-1);
-        for (std::uint32_t q = block_start[b]; q < block_start[b + 1]; ++q) {
-          const std::uint32_t l = leaves_by_block[q];
-          updates += k.Run(origins[l], ordered.data() + start[l], start[l + 1] - start[l], created[me], local,
-                           touched[me]);
+        for (std::uint32_t q = cb.block_start[b]; q < cb.block_start[b + 1]; ++q) {
+          const std::uint32_t l = cb.leaves[q];
+          updates += k.Run(cb.origins[l], cb.ordered.data() + cb.start[l], cb.start[l + 1] - cb.start[l],
+                           created[me], local, touched[me]);
         }
       }
 #pragma omp single
       for (auto& c : created) CommitLeaves(volume, c);
     }
+    // The leaves updated at least once, each counted by its owner (a hash set: cheaper than sorting).
+    fusion_detail::LeafIndex seen(touched[me].size() / 2 + 64);
+    for (const auto& t : touched)
+      for (const openvdb::Coord& o : t)
+        if (HashClass(o, parts) == me) seen.Insert(o);
+    distinct += seen.origins().size();
   }
-  std::vector<openvdb::Coord> all;
-  for (auto& t : touched) all.insert(all.end(), t.begin(), t.end());
-  std::sort(all.begin(), all.end());
   stats.voxel_updates = updates;
-  stats.leaves_touched = static_cast<size_t>(std::unique(all.begin(), all.end()) - all.begin());
+  stats.leaves_touched = distinct;
   return stats;
 }
 
