@@ -287,36 +287,47 @@ inline unsigned HashClass(const openvdb::Coord& c, unsigned parts) {
   return (h >> 16) % parts;
 }
 
-/// The merged rays of the cells of one hash class, in order of their first return.
-struct Merged {
+/// The merged rays of the cells of one hash class, in order of their first return. Cache-line aligned: each
+/// thread fills its own.
+struct alignas(64) Merged {
   fusion_detail::VoxelIndex index;
   std::vector<Eigen::Vector3d> sum;    // sum of the returns, sensor frame [m]
   std::vector<float> count;            // returns merged
   std::vector<Eigen::Vector3f> color;  // colour sum
+  std::vector<std::uint32_t> first;    // index of the first return (increasing)
 };
 
-constexpr std::uint32_t kNoRay = 0xffffffffu;
+constexpr int kInvalid = std::numeric_limits<int>::min();  // x of the key of a skipped return
 
-/// Pass 0b for class `me`: merges the returns listed in lists[t][me] (t < parts, the threads of pass 0a, so in
-/// point order) per merge cell; ray_at[first return] = the ray's id in `m`. Returns the number of returns merged.
+/// Pass 0b for class `me`: merges its returns per merge cell, in point order. With one class that is every valid
+/// return; else lists[t][me] (t < parts, the threads of pass 0a, in point order). Returns the returns merged.
 size_t MergeClass(const PointCloud& points, const std::vector<openvdb::Coord>& key,
                   const std::vector<std::vector<std::vector<std::uint32_t>>>& lists, unsigned parts, unsigned me,
-                  bool color, Merged& m, std::vector<std::uint32_t>& ray_at) {
+                  bool color, Merged& m) {
   size_t own = 0;
-  for (unsigned t = 0; t < parts; ++t) own += lists[t][me].size();
-  m.index = fusion_detail::VoxelIndex(own / 2 + 64);
-  for (unsigned t = 0; t < parts; ++t)
-    for (std::uint32_t i : lists[t][me]) {
-      const std::uint32_t id = m.index.Insert(key[i]);
-      const Eigen::Vector3d& p = points.points[i];
-      if (id == m.sum.size()) {
-        m.sum.push_back(p), m.count.push_back(1.0f), ray_at[i] = id;
-        if (color) m.color.push_back(points.colors[i]);
-      } else {
-        m.sum[id] += p, m.count[id] += 1.0f;
-        if (color) m.color[id] += points.colors[i];
-      }
+  const auto merge = [&](std::uint32_t i) {
+    const std::uint32_t id = m.index.Insert(key[i]);
+    const Eigen::Vector3d& p = points.points[i];
+    ++own;
+    if (id == m.sum.size()) {
+      m.sum.push_back(p), m.count.push_back(1.0f), m.first.push_back(i);
+      if (color) m.color.push_back(points.colors[i]);
+    } else {
+      m.sum[id] += p, m.count[id] += 1.0f;
+      if (color) m.color[id] += points.colors[i];
     }
+  };
+  if (parts == 1) {  // one owner: no lists were made
+    m.index = fusion_detail::VoxelIndex(key.size() / 2 + 64);
+    for (size_t i = 0; i < key.size(); ++i)
+      if (key[i].x() != kInvalid) merge(static_cast<std::uint32_t>(i));
+    return own;
+  }
+  size_t listed = 0;
+  for (unsigned t = 0; t < parts; ++t) listed += lists[t][me].size();
+  m.index = fusion_detail::VoxelIndex(listed / 2 + 64);
+  for (unsigned t = 0; t < parts; ++t)
+    for (std::uint32_t i : lists[t][me]) merge(i);
   return own;
 }
 
@@ -366,8 +377,32 @@ void CutRay(const RayFrame& f, const Eigen::Vector3d& p, float weight, std::uint
   });
 }
 
-/// The pieces of the blocks of one hash class, bucketed for pass 3.
-struct ClassBuckets {
+/// Pass 1 for the rays whose first return lies in [lo, hi): in that order (a merge of the classes' lists, each
+/// in point order), so consecutive chunks give all rays in order. `colors` (may be null): mean colour per ray.
+void CutRays(const RayFrame& f, const std::vector<Merged>& part, unsigned parts, size_t lo, size_t hi,
+             std::vector<Eigen::Vector3f>* colors, std::vector<PieceList>& out) {
+  out.resize(parts);
+  std::vector<size_t> next(parts), end(parts);
+  for (unsigned c = 0; c < parts; ++c) {
+    const auto& first = part[c].first;
+    next[c] = static_cast<size_t>(std::lower_bound(first.begin(), first.end(), lo) - first.begin());
+    end[c] = static_cast<size_t>(std::lower_bound(first.begin(), first.end(), hi) - first.begin());
+  }
+  while (true) {
+    unsigned best = parts;
+    for (unsigned c = 0; c < parts; ++c)
+      if (next[c] < end[c] && (best == parts || part[c].first[next[c]] < part[best].first[next[best]])) best = c;
+    if (best == parts) return;
+    const Merged& m = part[best];
+    const size_t id = next[best]++;
+    const float weight = m.count[id];
+    if (colors) (*colors)[m.first[id]] = m.color[id] / weight;
+    CutRay(f, m.sum[id] / static_cast<double>(weight), weight, m.first[id], parts, out);
+  }
+}
+
+/// The pieces of the blocks of one hash class, bucketed for pass 3 (cache-line aligned: filled by its owner).
+struct alignas(64) ClassBuckets {
   std::vector<openvdb::Coord> origins;                 // key leaves by id (first-touch order)
   std::vector<std::uint32_t> start;                    // key leaf l's pieces: ordered[start[l], start[l + 1])
   std::vector<Segment> ordered;                        // pieces by key leaf, each leaf's in ray order
@@ -496,10 +531,8 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   // Work is owned by a hash of the position (merge cell in 0b, block in 2) and every list is read in point or
   // ray order, so no result depends on the thread count.
   const long long n = static_cast<long long>(points_sensor.size());
-  constexpr int kInvalid = std::numeric_limits<int>::min();  // x of the key of a skipped point
   const bool color = config.integrate_color;
   std::vector<openvdb::Coord> key(static_cast<size_t>(n));
-  std::vector<std::uint32_t> ray_at(static_cast<size_t>(n));  // per return: its ray if it is the ray's first
   const auto n_threads = static_cast<size_t>(threads);
   std::vector<std::vector<std::vector<std::uint32_t>>> cell_points(n_threads);  // [thread][class] valid returns
   std::vector<Merged> part(n_threads);
@@ -519,20 +552,22 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
     // cell's owner, and the farthest range.
     auto& mine = cell_points[me];
     mine.resize(parts);
-#pragma omp for schedule(static)
+    double my_far = 0.0;
+#pragma omp for schedule(static) nowait
     for (long long i = 0; i < n; ++i) {
       const Eigen::Vector3d& p = points_sensor.points[static_cast<size_t>(i)];
       const double r = p.norm();
       openvdb::Coord& c = key[static_cast<size_t>(i)];
       c.x() = kInvalid;
-      ray_at[static_cast<size_t>(i)] = kNoRay;
       if (!p.allFinite() || !(r > 0.0 && r >= config.min_range_m && r <= config.max_range_m)) continue;  // r = 0: no direction
-      far_of[me] = std::max(far_of[me], r);
+      my_far = std::max(my_far, r);
       const Eigen::Vector3d e = (o_idx + frame.R * p * inv_vs) * kMergeCells;
       if (e.cwiseAbs().maxCoeff() >= fusion_detail::kMaxIndex) continue;
       c = openvdb::Coord(FloorInt(e.x() + 0.5), FloorInt(e.y() + 0.5), FloorInt(e.z() + 0.5));
-      mine[HashClass(c, parts)].push_back(static_cast<std::uint32_t>(i));
+      if (parts > 1) mine[HashClass(c, parts)].push_back(static_cast<std::uint32_t>(i));
     }
+    far_of[me] = my_far;
+#pragma omp barrier
     // Every thread sees the same maximum, so all skip the rest alike when the scan is out of range.
     const double far_all = *std::max_element(far_of.begin(), far_of.begin() + parts);
     if (me == 0) far = far_all;
@@ -540,20 +575,13 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       // Pass 0b: the returns ending in one merge cell (2/3 of a voxel) become one ray to their mean, weighted by
       // their count. Near a spinning lidar most returns share their cell (the pair log: 1.9 per cell at 5 cm,
       // 3.1 at 10 cm) and a ray's band costs the same whatever its weight.
-      merged_points += MergeClass(points_sensor, key, cell_points, parts, me, color, part[me], ray_at);
+      merged_points += MergeClass(points_sensor, key, cell_points, parts, me, color, part[me]);
 #pragma omp barrier
-      // Pass 1 (contiguous blocks of returns): each ray, at its first return, cut into pieces keyed by leaf.
-      auto& lists = pieces[me];
-      lists.resize(parts);
-#pragma omp for schedule(static)
-      for (long long i = 0; i < n; ++i) {
-        const std::uint32_t id = ray_at[static_cast<size_t>(i)];
-        if (id == kNoRay) continue;
-        const Merged& m = part[HashClass(key[static_cast<size_t>(i)], parts)];
-        const float weight = m.count[id];
-        if (color) colors[static_cast<size_t>(i)] = m.color[id] / weight;
-        CutRay(frame, m.sum[id] / static_cast<double>(weight), weight, static_cast<std::uint32_t>(i), parts, lists);
-      }
+      // Pass 1 (one chunk of the returns per thread): the rays, cut into pieces keyed by leaf.
+      const auto n_points = static_cast<size_t>(n);
+      CutRays(frame, part, parts, n_points * me / parts, n_points * (me + 1) / parts, color ? &colors : nullptr,
+              pieces[me]);
+#pragma omp barrier
       // Pass 2: each block's pieces bucketed by key leaf, by the block's owner.
       BucketClass(pieces, parts, me, buckets[me]);
     }
@@ -563,7 +591,6 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   IntegrationStats stats;
   stats.points = merged_points;
   if (stats.points == 0) return stats;
-  std::vector<Merged>().swap(part);
   // Blocks by colour, as (class, block).
   std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 8> by_color;
   for (std::uint32_t c = 0; c < n_classes; ++c)
