@@ -612,8 +612,13 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   k.space_carving = config.space_carving;
   k.codec = volume.codec();
   k.background = volume.grid().background();
-  std::vector<std::vector<NewLeaf>> created(n_threads);
-  std::vector<std::vector<openvdb::Coord>> touched(n_threads);
+  // Per thread: leaves created in the current colour, origins of the leaves updated (cache-line aligned).
+  struct alignas(64) ThreadLeaves {
+    std::vector<NewLeaf> created;
+    std::vector<openvdb::Coord> touched;
+  };
+  std::vector<ThreadLeaves> own(n_threads);
+  unsigned finished = 0;  // threads done with the current colour
   size_t updates = 0, distinct = 0;
 #pragma omp parallel num_threads(threads) reduction(+ : updates, distinct)
   {
@@ -621,7 +626,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
     const auto parts = static_cast<unsigned>(omp_get_num_threads());
     for (const auto& color_blocks : by_color) {
       const long long m = static_cast<long long>(color_blocks.size());
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(dynamic, 1) nowait
       for (long long j = 0; j < m; ++j) {
         const ClassBuckets& cb = buckets[color_blocks[static_cast<size_t>(j)].first];
         const std::uint32_t b = color_blocks[static_cast<size_t>(j)].second;
@@ -630,16 +635,24 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
         for (std::uint32_t q = cb.block_start[b]; q < cb.block_start[b + 1]; ++q) {
           const std::uint32_t l = cb.leaves[q];
           updates += k.Run(cb.origins[l], cb.ordered.data() + cb.start[l], cb.start[l + 1] - cb.start[l],
-                           created[me], local, touched[me]);
+                           own[me].created, local, own[me].touched);
         }
       }
-#pragma omp single
-      for (auto& c : created) CommitLeaves(volume, c);
+      // The last thread to finish the colour inserts the new leaves while the others wait: one barrier per
+      // colour instead of two (the loop's and the insertion's).
+      unsigned done;
+#pragma omp atomic capture seq_cst
+      done = ++finished;
+      if (done == parts) {
+        for (ThreadLeaves& t : own) CommitLeaves(volume, t.created);
+        finished = 0;
+      }
+#pragma omp barrier
     }
     // The leaves updated at least once, each counted by its owner (a hash set: cheaper than sorting).
-    fusion_detail::LeafIndex seen(touched[me].size() / 2 + 64);
-    for (const auto& t : touched)
-      for (const openvdb::Coord& o : t)
+    fusion_detail::LeafIndex seen(own[me].touched.size() / 2 + 64);
+    for (const ThreadLeaves& t : own)
+      for (const openvdb::Coord& o : t.touched)
         if (HashClass(o, parts) == me) seen.Insert(o);
     distinct += seen.origins().size();
   }

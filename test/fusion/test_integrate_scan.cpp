@@ -288,8 +288,10 @@ TEST(IntegrateScan, ReturnsAtTheSensorAreSkippedEvenWithoutAMinimumRange) {
 }
 
 TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
+  // 2 and 3 threads split the merge cells and blocks among 2 and 3 owners: the grids and the counts must still
+  // be those of one thread.
   const sim::Scene scene = sim::MakeRoomScene(5);
-  Volume a({0.05, 0.15}), b({0.05, 0.15});
+  Volume a({0.05, 0.15}), b({0.05, 0.15}), c({0.05, 0.15});
   sim::LidarConfig lidar;
   lidar.azimuth_steps = 1024;
   for (const Pose& T : LidarPoses(false)) {
@@ -297,11 +299,19 @@ TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
     ScanIntegrationConfig config;
     config.weighting = Weighting::kLinearDropoff;
     config.num_threads = 1;
-    IntegrateScan(a, scan, T, config);
+    const IntegrationStats sa = IntegrateScan(a, scan, T, config);
     config.num_threads = 2;
-    IntegrateScan(b, scan, T, config);
+    const IntegrationStats sb = IntegrateScan(b, scan, T, config);
+    config.num_threads = 3;
+    const IntegrationStats sc = IntegrateScan(c, scan, T, config);
+    for (const IntegrationStats& s : {sb, sc}) {
+      EXPECT_EQ(s.points, sa.points);
+      EXPECT_EQ(s.voxel_updates, sa.voxel_updates);
+      EXPECT_EQ(s.leaves_touched, sa.leaves_touched);
+    }
   }
   EXPECT_TRUE(test::SameGrids(a, b));
+  EXPECT_TRUE(test::SameGrids(a, c));
 }
 
 TEST(IntegrateScan, BadInputThrowsAndLeavesVolumeUntouched) {
