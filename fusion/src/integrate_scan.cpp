@@ -299,16 +299,15 @@ struct alignas(64) Merged {
 
 constexpr int kInvalid = std::numeric_limits<int>::min();  // x of the key of a skipped return
 
-/// Pass 0b for class `me` of `parts`: merges the valid returns of its merge cells, in point order. Every owner
-/// reads all keys and skips the others' (cheaper in instructions than scattering the returns by owner in 0a and
-/// reading the lists back: bench/fusion/RESULTS.md). Returns the number of returns merged.
-size_t MergeClass(const PointCloud& points, const std::vector<openvdb::Coord>& key, unsigned parts, unsigned me,
+/// Pass 0b for class `me`: merges its returns per merge cell, in point order. With one class that is every valid
+/// return; else lists[t][me] (t < parts, the threads of pass 0a, in point order). Returns the returns merged.
+/// (Every owner reading all keys and skipping the others' costs 3 % fewer instructions in passes 0-2 but more
+/// CPU time at 2 threads: bench/fusion/RESULTS.md.)
+size_t MergeClass(const PointCloud& points, const std::vector<openvdb::Coord>& key,
+                  const std::vector<std::vector<std::vector<std::uint32_t>>>& lists, unsigned parts, unsigned me,
                   bool color, Merged& m) {
   size_t own = 0;
-  m.index = fusion_detail::VoxelIndex(key.size() / (2 * parts) + 64);
-  for (size_t k = 0; k < key.size(); ++k) {
-    if (key[k].x() == kInvalid || HashClass(key[k], parts) != me) continue;
-    const auto i = static_cast<std::uint32_t>(k);
+  const auto merge = [&](std::uint32_t i) {
     const std::uint32_t id = m.index.Insert(key[i]);
     const Eigen::Vector3d& p = points.points[i];
     ++own;
@@ -319,7 +318,18 @@ size_t MergeClass(const PointCloud& points, const std::vector<openvdb::Coord>& k
       m.sum[id] += p, m.count[id] += 1.0f;
       if (color) m.color[id] += points.colors[i];
     }
+  };
+  if (parts == 1) {  // one owner: no lists were made
+    m.index = fusion_detail::VoxelIndex(key.size() / 2 + 64);
+    for (size_t i = 0; i < key.size(); ++i)
+      if (key[i].x() != kInvalid) merge(static_cast<std::uint32_t>(i));
+    return own;
   }
+  size_t listed = 0;
+  for (unsigned t = 0; t < parts; ++t) listed += lists[t][me].size();
+  m.index = fusion_detail::VoxelIndex(listed / 2 + 64);
+  for (unsigned t = 0; t < parts; ++t)
+    for (std::uint32_t i : lists[t][me]) merge(i);
   return own;
 }
 
@@ -526,6 +536,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
   const bool color = config.integrate_color;
   std::vector<openvdb::Coord> key(static_cast<size_t>(n));
   const auto n_threads = static_cast<size_t>(threads);
+  std::vector<std::vector<std::vector<std::uint32_t>>> cell_points(n_threads);  // [thread][class] valid returns
   std::vector<Merged> part(n_threads);
   std::vector<std::vector<PieceList>> pieces(n_threads);  // [thread][class]
   std::vector<ClassBuckets> buckets(n_threads);
@@ -539,8 +550,10 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
     const auto me = static_cast<unsigned>(omp_get_thread_num());
     const auto parts = static_cast<unsigned>(omp_get_num_threads());
     if (me == 0) n_classes = parts;
-    // Pass 0a: the merge cell of every valid return (finite, range > 0 and within the limits), and the farthest
-    // range.
+    // Pass 0a: the merge cell of every valid return (finite, range > 0 and within the limits), listed by the
+    // cell's owner, and the farthest range.
+    auto& mine = cell_points[me];
+    mine.resize(parts);
     double my_far = 0.0;
 #pragma omp for schedule(static) nowait
     for (long long i = 0; i < n; ++i) {
@@ -553,6 +566,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       const Eigen::Vector3d e = (o_idx + frame.R * p * inv_vs) * kMergeCells;
       if (e.cwiseAbs().maxCoeff() >= fusion_detail::kMaxIndex) continue;
       c = openvdb::Coord(FloorInt(e.x() + 0.5), FloorInt(e.y() + 0.5), FloorInt(e.z() + 0.5));
+      if (parts > 1) mine[HashClass(c, parts)].push_back(static_cast<std::uint32_t>(i));
     }
     far_of[me] = my_far;
 #pragma omp barrier
@@ -563,7 +577,7 @@ IntegrationStats IntegrateScan(Volume& volume, const PointCloud& points_sensor, 
       // Pass 0b: the returns ending in one merge cell (2/3 of a voxel) become one ray to their mean, weighted by
       // their count. Near a spinning lidar most returns share their cell (the pair log: 1.9 per cell at 5 cm,
       // 3.1 at 10 cm) and a ray's band costs the same whatever its weight.
-      merged_points += MergeClass(points_sensor, key, parts, me, color, part[me]);
+      merged_points += MergeClass(points_sensor, key, cell_points, parts, me, color, part[me]);
 #pragma omp barrier
       // Pass 1 (one chunk of the returns per thread): the rays, cut into pieces keyed by leaf.
       const auto n_points = static_cast<size_t>(n);
