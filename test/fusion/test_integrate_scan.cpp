@@ -314,6 +314,45 @@ TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
   EXPECT_TRUE(test::SameGrids(a, c));
 }
 
+TEST(IntegrateScan, ColourFollowsItsRays) {
+  // Returns on the sensor's +y side are red, on its -y side blue. A voxel more than 0.5 m to one side is reached
+  // only by rays ending on that side (band and corners lie within truncation + a voxel diagonal = 0.24 m of the
+  // return), so it holds that side's colour up to float rounding of the running average; 3 threads give the
+  // same colours as 1 (each ray's colour is looked up by its own index).
+  const sim::Scene scene = sim::MakeRoomScene(5);
+  sim::LidarConfig lidar;
+  lidar.azimuth_steps = 1024;
+  const Pose T = test::RoomLidarPoses()[0];
+  PointCloud scan = sim::ScanLidar(scene, lidar, T);
+  scan.colors.clear();
+  for (const Eigen::Vector3d& p : scan.points)
+    scan.colors.push_back(p.y() > 0.0 ? Eigen::Vector3f(1, 0, 0) : Eigen::Vector3f(0, 0, 1));
+  Volume a({0.05, 0.15}), c({0.05, 0.15});
+  ScanIntegrationConfig config;
+  config.integrate_color = true;
+  config.num_threads = 1;
+  IntegrateScan(a, scan, T, config);
+  config.num_threads = 3;
+  IntegrateScan(c, scan, T, config);
+  ASSERT_TRUE(test::SameGrids(a, c));
+  ASSERT_NE(a.color(), nullptr);
+  ASSERT_NE(c.color(), nullptr);
+  auto ca = a.color()->getConstAccessor(), cc = c.color()->getConstAccessor();
+  size_t red = 0, blue = 0;
+  for (auto it = a.grid().cbeginValueOn(); it; ++it) {
+    const openvdb::Vec3f col = ca.getValue(it.getCoord());
+    ASSERT_EQ(col, cc.getValue(it.getCoord()));
+    const Eigen::Vector3d world = Eigen::Vector3d(it.getCoord().x(), it.getCoord().y(), it.getCoord().z()) * 0.05;
+    const double side = (T.inverse() * world).y();
+    if (std::abs(side) < 0.5) continue;
+    const openvdb::Vec3f want = side > 0.0 ? openvdb::Vec3f(1, 0, 0) : openvdb::Vec3f(0, 0, 1);
+    ASSERT_NEAR((col - want).length(), 0.0f, 1e-5f) << it.getCoord();
+    ++(side > 0.0 ? red : blue);
+  }
+  EXPECT_GT(red, 1000u);
+  EXPECT_GT(blue, 1000u);
+}
+
 TEST(IntegrateScan, BadInputThrowsAndLeavesVolumeUntouched) {
   Volume volume({0.05, 0.15});
   PointCloud scan;
