@@ -288,8 +288,10 @@ TEST(IntegrateScan, ReturnsAtTheSensorAreSkippedEvenWithoutAMinimumRange) {
 }
 
 TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
+  // 2 and 3 threads split the merge cells and blocks among 2 and 3 owners: the grids and the counts must still
+  // be those of one thread.
   const sim::Scene scene = sim::MakeRoomScene(5);
-  Volume a({0.05, 0.15}), b({0.05, 0.15});
+  Volume a({0.05, 0.15}), b({0.05, 0.15}), c({0.05, 0.15});
   sim::LidarConfig lidar;
   lidar.azimuth_steps = 1024;
   for (const Pose& T : LidarPoses(false)) {
@@ -297,11 +299,58 @@ TEST(IntegrateScan, DeterministicAcrossThreadCounts) {
     ScanIntegrationConfig config;
     config.weighting = Weighting::kLinearDropoff;
     config.num_threads = 1;
-    IntegrateScan(a, scan, T, config);
+    const IntegrationStats sa = IntegrateScan(a, scan, T, config);
     config.num_threads = 2;
-    IntegrateScan(b, scan, T, config);
+    const IntegrationStats sb = IntegrateScan(b, scan, T, config);
+    config.num_threads = 3;
+    const IntegrationStats sc = IntegrateScan(c, scan, T, config);
+    for (const IntegrationStats& s : {sb, sc}) {
+      EXPECT_EQ(s.points, sa.points);
+      EXPECT_EQ(s.voxel_updates, sa.voxel_updates);
+      EXPECT_EQ(s.leaves_touched, sa.leaves_touched);
+    }
   }
   EXPECT_TRUE(test::SameGrids(a, b));
+  EXPECT_TRUE(test::SameGrids(a, c));
+}
+
+TEST(IntegrateScan, ColourFollowsItsRays) {
+  // Returns on the sensor's +y side are red, on its -y side blue. A voxel more than 0.5 m to one side is reached
+  // only by rays ending on that side (band and corners lie within truncation + a voxel diagonal = 0.24 m of the
+  // return), so it holds that side's colour up to float rounding of the running average; 3 threads give the
+  // same colours as 1 (each ray's colour is looked up by its own index).
+  const sim::Scene scene = sim::MakeRoomScene(5);
+  sim::LidarConfig lidar;
+  lidar.azimuth_steps = 1024;
+  const Pose T = test::RoomLidarPoses()[0];
+  PointCloud scan = sim::ScanLidar(scene, lidar, T);
+  scan.colors.clear();
+  for (const Eigen::Vector3d& p : scan.points)
+    scan.colors.push_back(p.y() > 0.0 ? Eigen::Vector3f(1, 0, 0) : Eigen::Vector3f(0, 0, 1));
+  Volume a({0.05, 0.15}), c({0.05, 0.15});
+  ScanIntegrationConfig config;
+  config.integrate_color = true;
+  config.num_threads = 1;
+  IntegrateScan(a, scan, T, config);
+  config.num_threads = 3;
+  IntegrateScan(c, scan, T, config);
+  ASSERT_TRUE(test::SameGrids(a, c));
+  ASSERT_NE(a.color(), nullptr);
+  ASSERT_NE(c.color(), nullptr);
+  auto ca = a.color()->getConstAccessor(), cc = c.color()->getConstAccessor();
+  size_t red = 0, blue = 0;
+  for (auto it = a.grid().cbeginValueOn(); it; ++it) {
+    const openvdb::Vec3f col = ca.getValue(it.getCoord());
+    ASSERT_EQ(col, cc.getValue(it.getCoord()));
+    const Eigen::Vector3d world = Eigen::Vector3d(it.getCoord().x(), it.getCoord().y(), it.getCoord().z()) * 0.05;
+    const double side = (T.inverse() * world).y();
+    if (std::abs(side) < 0.5) continue;
+    const openvdb::Vec3f want = side > 0.0 ? openvdb::Vec3f(1, 0, 0) : openvdb::Vec3f(0, 0, 1);
+    ASSERT_NEAR((col - want).length(), 0.0f, 1e-5f) << it.getCoord();
+    ++(side > 0.0 ? red : blue);
+  }
+  EXPECT_GT(red, 1000u);
+  EXPECT_GT(blue, 1000u);
 }
 
 TEST(IntegrateScan, BadInputThrowsAndLeavesVolumeUntouched) {
