@@ -91,6 +91,39 @@ std::vector<TileRange> TileRanges(const DepthImage& depth, float dmin, float dma
   return tiles;
 }
 
+/// Leaf indices (origin / 8) per axis whose voxel centres' span [8 i v, (8 i + 7) v] meets the band's box:
+/// lo[ax] .. hi[ax] (lo > hi: none). An open side is clamped to the index range (kMaxIndex / 8).
+struct LeafRange {
+  int lo[3], hi[3];
+};
+
+LeafRange BoxLeafRange(const DepthBand& band) {
+  const double v = band.voxel_size_m, limit = kMaxIndex / kLeafDim + 2.0;
+  // The first leaf whose last centre reaches box_min, the last whose first centre is within box_max; the
+  // estimate is corrected by the exact tests, so rounding in the division cannot move a leaf in or out.
+  const auto last_at_least = [&](int i, double mn) {
+    return (kLeafDim * static_cast<double>(i) + kLeafDim - 1) * v >= mn;
+  };
+  const auto first_at_most = [&](int i, double mx) { return kLeafDim * static_cast<double>(i) * v <= mx; };
+  LeafRange r;
+  for (int ax = 0; ax < 3; ++ax) {
+    const double mn = band.box_min_m[ax], mx = band.box_max_m[ax];
+    int lo = static_cast<int>(-limit), hi = static_cast<int>(limit);
+    if (mn > -limit * kLeafDim * v) {
+      lo = static_cast<int>(std::ceil(std::min((mn / v - (kLeafDim - 1)) / kLeafDim, limit)));
+      while (lo > -limit && last_at_least(lo - 1, mn)) --lo;
+      while (lo < limit && !last_at_least(lo, mn)) ++lo;
+    }
+    if (mx < limit * kLeafDim * v) {
+      hi = static_cast<int>(std::floor(std::max(mx / v / kLeafDim, -limit)));
+      while (hi < limit && first_at_most(hi + 1, mx)) ++hi;
+      while (hi > -limit && !first_at_most(hi, mx)) --hi;
+    }
+    r.lo[ax] = lo, r.hi[ax] = hi;
+  }
+  return r;
+}
+
 /// Plane n . q + k >= 0 in leaf units (q = world point / leaf edge).
 struct Plane {
   double n[3];
@@ -100,8 +133,8 @@ struct Plane {
 class TileCollector {
  public:
   TileCollector(const DepthImage& depth, const PinholeCamera& camera, const Pose& T_world_camera, const DepthBand& band,
-                float dmin, float dmax, std::vector<openvdb::Coord>& out)
-      : depth_(depth), cam_(camera), band_(band), dmin_(dmin), dmax_(dmax), out_(out) {
+                const LeafRange& box, float dmin, float dmax, std::vector<openvdb::Coord>& out)
+      : depth_(depth), cam_(camera), band_(band), box_(box), dmin_(dmin), dmax_(dmax), out_(out) {
     leaf_m_ = band.voxel_size_m * kLeafDim;
     inv_leaf_ = 1.0 / leaf_m_;
     const Eigen::Matrix3d R_wc = T_world_camera.linear();
@@ -195,8 +228,11 @@ class TileCollector {
     };
     const auto leaf_lo = [&](double q) { return FloorDiv8(floor_i(q * kLeafDim)); };
     const auto leaf_hi = [&](double q) { return FloorDiv8(-floor_i(-q * kLeafDim)); };
-    const int i0 = leaf_lo(lo[0]), i1 = leaf_hi(hi[0]), j0 = leaf_lo(lo[1]), j1 = leaf_hi(hi[1]);
-    const int k0 = leaf_lo(lo[2]), k1 = leaf_hi(hi[2]);
+    // The box (per slab and per leaf, never per voxel): i and j are clipped, since s restarts for every (i, j);
+    // k is tested per leaf, as clipping k0 would change the rounding of the running sums s and so the leaf set.
+    const int i0 = std::max(leaf_lo(lo[0]), box_.lo[0]), i1 = std::min(leaf_hi(hi[0]), box_.hi[0]);
+    const int j0 = std::max(leaf_lo(lo[1]), box_.lo[1]), j1 = std::min(leaf_hi(hi[1]), box_.hi[1]);
+    const int k0 = leaf_lo(lo[2]), k1 = std::min(leaf_hi(hi[2]), box_.hi[2]), k_box = box_.lo[2];
     for (int i = i0; i <= i1; ++i)
       for (int j = j0; j <= j1; ++j) {
         double s[6];
@@ -207,7 +243,7 @@ class TileCollector {
             inside &= s[p] >= 0.0;
             s[p] += planes[p].n[2];
           }
-          if (inside) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
+          if (inside && k >= k_box) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
         }
       }
   }
@@ -222,6 +258,7 @@ class TileCollector {
   const DepthImage& depth_;
   const PinholeCamera& cam_;
   const DepthBand& band_;
+  const LeafRange& box_;
   float dmin_, dmax_;
   std::vector<openvdb::Coord>& out_;
   Eigen::Vector3d c_;                      // camera centre in leaf units
@@ -301,13 +338,17 @@ DepthLeaves CollectDepthLeaves(const DepthImage& depth, const PinholeCamera& cam
                                       " m) reaches beyond the volume's index range");
     }
 
+  const LeafRange box = BoxLeafRange(band);
+  for (int ax = 0; ax < 3; ++ax)
+    if (box.lo[ax] > box.hi[ax]) return result;  // no leaf meets the box
+
   // Pass 2: tiles, one row of tiles per iteration, into per-thread lists.
   const int tile_rows = (depth.height + kTile - 1) / kTile, tile_cols = (depth.width + kTile - 1) / kTile;
   std::vector<std::vector<openvdb::Coord>> per_thread(static_cast<size_t>(num_threads));
 #pragma omp parallel num_threads(num_threads)
   {
     auto& out = per_thread[static_cast<size_t>(omp_get_thread_num())];
-    TileCollector collector(depth, camera, T_world_camera, band, dmin, dmax, out);
+    TileCollector collector(depth, camera, T_world_camera, band, box, dmin, dmax, out);
 #pragma omp for schedule(dynamic, 1)
     for (int tr = 0; tr < tile_rows; ++tr)
       for (int tc = 0; tc < tile_cols; ++tc) {

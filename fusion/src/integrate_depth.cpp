@@ -169,6 +169,10 @@ void Validate(const Volume& volume, const DepthImage& depth, const PinholeCamera
   Require(camera.width > 0 && camera.height > 0 && std::isfinite(camera.fx) && std::isfinite(camera.fy) &&
               camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.cx) && std::isfinite(camera.cy),
           fn + ": invalid camera (need positive size and focal lengths, finite principal point)");
+  for (int ax = 0; ax < 3; ++ax)
+    Require(config.box_min_m[ax] <= config.box_max_m[ax],  // also false for NaN
+            fn + ": need box_min_m <= box_max_m on every axis, got " + std::to_string(config.box_min_m[ax]) +
+                " and " + std::to_string(config.box_max_m[ax]) + " on " + "xyz"[ax]);
   Require(depth.width == camera.width && depth.height == camera.height &&
               depth.data.size() == static_cast<size_t>(depth.width) * depth.height,
           fn + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
@@ -198,7 +202,7 @@ IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const
   Validate(volume, depth_m, camera, T_world_camera, config, color, pixel_weight);
   const int threads = fusion_detail::ThreadCount(config.num_threads);
   fusion_detail::DepthBand band{volume.voxel_size_m(), volume.truncation_m(), config.min_depth_m, config.max_depth_m,
-                                config.space_carving};
+                                config.space_carving, config.box_min_m, config.box_max_m};
   // Read-only up to here: a thrown error leaves the volume untouched.
   fusion_detail::DepthLeaves leaves = fusion_detail::CollectDepthLeaves(depth_m, camera, T_world_camera, band, threads);
   IntegrationStats stats;

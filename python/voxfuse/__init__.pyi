@@ -104,9 +104,12 @@ class IntegrationStats:
 def integrate_depth(volume: Volume, depth: ArrayLike, K: Union[ArrayLike, PinholeCamera], T_world_camera: Pose,
                     depth_scale: float = 1000.0, min_depth: float = 0.1, max_depth: float = 5.0,
                     weighting: str = "constant", max_weight: float = 256.0, space_carving: bool = False,
-                    color: Optional[ArrayLike] = None, num_threads: int = 0) -> IntegrationStats:
+                    color: Optional[ArrayLike] = None, num_threads: int = 0,
+                    box: Optional[ArrayLike] = None) -> IntegrationStats:
     """depth: (H, W) uint16 (value / depth_scale metres) or float32 metres; weighting 'constant' |
-    'linear_dropoff'."""
+    'linear_dropoff'. box: [[min x, y, z], [max x, y, z]] world metres (inf = open side; default None =
+    unbounded): only the 8^3 leaves whose voxel centres' bounding box meets it are created or updated, each
+    exactly as without the box; min > max on an axis raises voxfuse.Error."""
 def integrate_scan(volume: Volume, points: Cloud, T_world_sensor: Pose, min_range: float = 0.5,
                    max_range: float = 100.0, weighting: str = "constant", max_weight: float = 256.0,
                    space_carving: bool = False, colors: Optional[ArrayLike] = None,

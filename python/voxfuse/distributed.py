@@ -29,6 +29,15 @@ that updates a voxel of the core, or of the one-voxel ring around it, is fused. 
 leaf's rays in scan order, so those voxels equal the single-volume ones exactly. Each task writes
 tsdf_<a>_<b>_<c>.vdb (core plus halo; the index gives the exact core box) and mesh_<a>_<b>_<c>.ply holding
 the triangles whose centroid lies in the core box, so the tiles' meshes meet without gaps or overlaps.
+
+TSDF from a depth log (depth_tiles): a 7-Scenes / TUM depth log (voxfuse.read_depth_log) fused into the same
+tiles. A first pass (one task per frame) finds the tiles whose region the frame's view frustum, over the
+frame's valid depths widened by the truncation, can reach; then each tile's task fuses those frames, in log
+order, with integrate_depth restricted to its core box plus a one-voxel halo (the ring the mesh's cubes on the
+core's faces read). A projective update of a voxel depends only on that voxel and the frame, and the C++ box
+only drops whole leaves (those not meeting it), so every voxel the tile holds equals the single volume's
+exactly: no truncation halo is needed. The outputs and index are those of tsdf_tiles ("frames" in place of
+"scans"). Memory per task: the tile's volume plus one depth image.
 """
 
 import json
@@ -351,5 +360,154 @@ def tsdf_tiles(client, scan_paths, poses, voxel_size, truncation, tile_leaves, o
     _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
              "tile_leaves": tile_leaves, "halo_m": halo, "scans": scan_paths, "tiles": tiles}
+    _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
+    return index
+
+
+def depth_halo(voxel_size):
+    """Halo [m] of a depth tile beyond its core box: one voxel, the ring the marching cubes on the core's faces
+    read. The TSDF itself needs none: a projective update depends only on the voxel and the frame."""
+    return voxel_size
+
+
+def _region_box(tile, tile_voxels, voxel_size):
+    """The box handed to integrate_depth: voxel centres tN - 1 .. (t + 1)N (the core and its one-voxel ring),
+    bounded half way to the next centres so that rounding cannot move a centre in or out."""
+    t = np.asarray(tile, float)
+    return (t * tile_voxels - 1.5) * voxel_size, ((t + 1) * tile_voxels + 0.5) * voxel_size
+
+
+def _region_leaves(tile, tile_leaves, voxel_size):
+    """Voxel-centre bounding box [m] of the leaves meeting _region_box (the ring's leaves included): every leaf
+    the tile's volume can hold lies in it."""
+    t = np.asarray(tile, float)
+    leaf = 8 * voxel_size
+    return (t * tile_leaves - 1) * leaf, ((t + 1) * tile_leaves) * leaf + 7 * voxel_size
+
+
+def _frustum(K, width, height, T, z_near, z_far):
+    """The 8 world corners and 6 inward world half-spaces (n, k: n . x + k >= 0) of the view frustum over
+    pixels [-0.51, width - 0.49] x [-0.51, height - 0.49] (as CollectDepthLeaves pads them) and depths
+    [z_near, z_far] along the optical axis."""
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    a, b = (-0.51 - cx) / fx, (width - 0.49 - cx) / fx
+    c, e = (-0.51 - cy) / fy, (height - 0.49 - cy) / fy
+    R, t = T[:3, :3], T[:3, 3]
+    corners = np.array([[x * z, y * z, z] for z in (z_near, z_far) for x in (a, b) for y in (c, e)]) @ R.T + t
+    planes = []
+    for n_cam, k_cam in (([1, 0, -a], 0.0), ([-1, 0, b], 0.0), ([0, 1, -c], 0.0), ([0, -1, e], 0.0),
+                         ([0, 0, 1], -z_near), ([0, 0, -1], z_far)):
+        n = R @ np.asarray(n_cam, float)
+        scale = np.linalg.norm(n)
+        planes.append((n / scale, (k_cam - n @ t) / scale))  # unit normal: k in metres
+    return corners, planes
+
+
+def _frame_tiles(depth_path, depth_scale, K, T, voxel_size, truncation, tile_leaves, min_depth, max_depth,
+                 space_carving):
+    """The tiles whose region (_region_leaves) the frame can update: it meets the frustum's bounding box grown
+    by a leaf and each of its 6 half-spaces (each with a voxel of slack). CollectDepthLeaves visits only leaves
+    that meet the bounding box of a pixel tile's slab (within a leaf) and each of its half-spaces, and those lie
+    inside the whole image's, so no frame that reaches a tile is left out; one that does not costs only time."""
+    depth = _vf.read_depth_png(depth_path, depth_scale)
+    # Validity as the C++ kernel tests it, in float32.
+    valid = (depth >= np.float32(min_depth)) & (depth <= np.float32(max_depth))
+    if not valid.any():
+        return []
+    lo, hi = float(depth[valid].min()), float(depth[valid].max())
+    z_near = min(lo - truncation, min_depth) if space_carving else lo - truncation
+    z_near, z_far = max(z_near, 1e-4) - 1e-4, hi + truncation + 1e-4
+    corners, planes = _frustum(K, depth.shape[1], depth.shape[0], T, z_near, z_far)
+    leaf = 8 * voxel_size
+    f_lo, f_hi = corners.min(axis=0) - leaf - voxel_size, corners.max(axis=0) + leaf + voxel_size
+    span = tile_leaves * leaf
+    # Tiles whose region (leaf indices tL - 1 .. (t + 1)L) can meet [f_lo, f_hi]; then the exact tests.
+    t_lo = np.floor((f_lo - 7 * voxel_size) / span).astype(int)
+    t_hi = np.floor(f_hi / span + 1.0 / tile_leaves).astype(int)
+    keys = []
+    for i in range(t_lo[0], t_hi[0] + 1):
+        for j in range(t_lo[1], t_hi[1] + 1):
+            for k in range(t_lo[2], t_hi[2] + 1):
+                r_lo, r_hi = _region_leaves((i, j, k), tile_leaves, voxel_size)
+                if np.any(r_hi < f_lo) or np.any(r_lo > f_hi):
+                    continue
+                centre, half = 0.5 * (r_lo + r_hi), 0.5 * (r_hi - r_lo)
+                # The box meets n . x + k >= 0 when its best corner does.
+                if all(n @ centre + np.abs(n) @ half + kk >= -voxel_size for n, kk in planes):
+                    keys.append((i, j, k))
+    return keys
+
+
+def _depth_tile(tile, frames, depth_scale, K, voxel_size, truncation, tile_voxels, min_depth, max_depth,
+                weighting, space_carving, out_dir):
+    vol = _vf.Volume(voxel_size, truncation)
+    box_lo, box_hi = _region_box(tile, tile_voxels, voxel_size)
+    box = np.array([box_lo, box_hi])
+    for path, T in frames:
+        _vf.integrate_depth(vol, _vf.read_depth_png(path, depth_scale), K, T, min_depth=min_depth,
+                            max_depth=max_depth, weighting=weighting, space_carving=space_carving, box=box)
+    if vol.active_voxel_count == 0:
+        return None
+    lo, hi = _core_box(tile, tile_voxels, voxel_size)
+    name = "_".join(str(int(k)) for k in tile)
+    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
+    vertices, triangles = _vf.extract_mesh(vol)
+    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
+    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
+    ijk, _, _ = vol.voxels()
+    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
+    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
+            "core_index_min": [int(k) * tile_voxels for k in tile],
+            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
+            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles)),
+            "frames_fused": len(frames)}
+
+
+def depth_tiles(client, log_dir, voxel_size, truncation, tile_leaves, out_dir, frames=None, min_depth=0.1,
+                max_depth=5.0, weighting="constant", space_carving=False):
+    """Fuses a depth log (7-Scenes or TUM folder, voxfuse.read_depth_log) into TSDF tiles on the Dask `client`;
+    returns the index dict (also out_dir/index.json), in tsdf_tiles' format.
+
+    voxel_size, truncation [m]; tile_leaves: tile edge in 8^3 leaves (core tile_leaves * 8 voxels a side);
+    frames: indices of the log's frames to fuse, in that order (default all); frames without a pose are skipped
+    (listed as "frames_without_pose"). min_depth, max_depth [m], weighting, space_carving: as integrate_depth.
+    The tiles' core voxels equal those of one Volume fused with integrate_depth over the same frames.
+    """
+    if not (voxel_size > 0) or not (truncation > 0):
+        raise ValueError("depth_tiles: voxel_size and truncation must be positive")
+    if tile_leaves < 1:
+        raise ValueError("depth_tiles: tile_leaves must be >= 1")
+    log = _vf.read_depth_log(log_dir)
+    chosen = range(len(log)) if frames is None else [int(f) for f in frames]
+    if len(chosen) == 0:
+        raise ValueError(f"depth_tiles: no frames to fuse in {log_dir}")
+    for f in chosen:
+        if not 0 <= f < len(log):
+            raise ValueError(f"depth_tiles: frame {f} is not in {log_dir} ({len(log)} frames)")
+    out_dir = os.path.abspath(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    K = np.asarray(log.camera.K, float)
+    posed = [(f, log.frames[f].depth_path, np.asarray(log.frames[f].T_world_camera, float))
+             for f in chosen if log.frames[f].T_world_camera is not None]
+    unposed = [f for f in chosen if log.frames[f].T_world_camera is None]
+    tile_voxels = 8 * tile_leaves
+    touched = client.gather([client.submit(_frame_tiles, path, log.depth_scale, K, T, voxel_size, truncation,
+                                           tile_leaves, min_depth, max_depth, space_carving,
+                                           key=f"voxfuse-frame-tiles-{n}-{out_dir}", retries=2)
+                             for n, (_, path, T) in enumerate(posed)])
+    by_tile = {}
+    for (_, path, T), keys in zip(posed, touched):  # in log order, so each tile fuses its frames in log order
+        for key in keys:
+            by_tile.setdefault(key, []).append((path, T))
+    futures = [client.submit(_depth_tile, key, fr, log.depth_scale, K, voxel_size, truncation, tile_voxels,
+                             min_depth, max_depth, weighting, space_carving, out_dir,
+                             key=f"voxfuse-depth-tile-{'-'.join(map(str, key))}-{out_dir}", retries=2)
+               for key, fr in sorted(by_tile.items())]
+    tiles = [t for t in client.gather(futures) if t is not None]
+    _remove_stale_temporaries(out_dir)
+    index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
+             "tile_leaves": tile_leaves, "halo_m": depth_halo(voxel_size), "log_dir": os.path.abspath(log_dir),
+             "frames": [path for _, path, _ in posed], "frame_indices": [f for f, _, _ in posed],
+             "frames_without_pose": unposed, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))
     return index

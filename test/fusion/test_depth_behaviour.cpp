@@ -137,6 +137,18 @@ TEST(DepthBehaviour, BadInputThrowsAndLeavesVolumeUntouched) {
   Pose far_pose = Pose::Identity();
   far_pose.translation().x() = 1e8;  // 5e9 voxels: beyond OpenVDB's 32-bit index range
   EXPECT_THROW(IntegrateDepth(volume, Wall(1.0), SmallCamera(), far_pose), Error);
+  DepthIntegrationConfig bad_box;
+  bad_box.box_min_m = Eigen::Vector3d(0.0, 0.5, 0.0), bad_box.box_max_m = Eigen::Vector3d(1.0, 0.4, 1.0);
+  EXPECT_THROW(IntegrateDepth(volume, Wall(1.0), SmallCamera(), Pose::Identity(), bad_box), Error);
+  try {
+    IntegrateDepth(volume, Wall(1.0), SmallCamera(), Pose::Identity(), bad_box);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("box_min_m <= box_max_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("on y"), std::string::npos) << e.what();
+  }
+  DepthIntegrationConfig nan_box;
+  nan_box.box_max_m.z() = NAN;
+  EXPECT_THROW(IntegrateDepth(volume, Wall(1.0), SmallCamera(), Pose::Identity(), nan_box), Error);
   RgbImage small_colour(10, 10);
   EXPECT_THROW(IntegrateDepth(volume, Wall(1.0), SmallCamera(), Pose::Identity(), {}, &small_colour), Error);
   EXPECT_EQ(volume.ActiveVoxelCount(), active);

@@ -9,6 +9,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <vector>
 
 #include "fusion_truth.hpp"
 
@@ -132,6 +134,58 @@ TEST(IntegrateDepth, DeterministicAcrossThreadCounts) {
     IntegrateDepth(b, depth, cam.camera, poses[f], config);
   }
   EXPECT_TRUE(test::SameGrids(a, b));
+}
+
+// A box-restricted integration (a distributed tile's region) must hold exactly the unbounded volume's voxels of
+// the leaves meeting the box, bit for bit, and nothing else: the box only drops leaves, it never changes which
+// leaves a frame visits inside it (their free space depends on that) nor any voxel's value. Checked with and
+// without carving (long frustum slabs), on boxes not aligned to leaves, one with an open side.
+TEST(IntegrateDepth, BoxKeepsExactlyTheLeavesMeetingIt) {
+  const sim::Scene scene = sim::MakeRoomScene(4);
+  const auto poses = sim::RoomViewpoints(5);
+  sim::DepthCameraConfig cam;
+  const double voxel = 0.04;
+  const double inf = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d boxes[][2] = {{{-0.93, -1.61, -0.13}, {0.55, 0.13, 1.19}},
+                                      {{-inf, 0.31, -0.5}, {-0.2, 2.0, 0.9}}};
+  for (bool carving : {false, true}) {
+    Volume whole({voxel, 3 * voxel});
+    std::vector<Volume> parts(2, Volume({voxel, 3 * voxel}));
+    for (size_t f = 0; f < poses.size(); ++f) {
+      const DepthImage depth = sim::RenderDepth(scene, cam, poses[f], static_cast<std::uint32_t>(f));
+      DepthIntegrationConfig config;
+      config.space_carving = carving;
+      IntegrateDepth(whole, depth, cam.camera, poses[f], config);
+      for (size_t b = 0; b < parts.size(); ++b) {
+        config.box_min_m = boxes[b][0], config.box_max_m = boxes[b][1];
+        IntegrateDepth(parts[b], depth, cam.camera, poses[f], config);
+      }
+    }
+    for (size_t b = 0; b < parts.size(); ++b) {
+      // A leaf meets the box when its voxel centres' span [o v, (o + 7) v] meets it on every axis.
+      const auto meets = [&](const openvdb::Coord& ijk) {
+        for (int ax = 0; ax < 3; ++ax) {
+          const int o = ijk[ax] & ~7;  // the leaf's origin (two's complement: also for negative indices)
+          if ((o + 7) * voxel < boxes[b][0][ax] || o * voxel > boxes[b][1][ax]) return false;
+        }
+        return true;
+      };
+      size_t inside = 0, wrong = 0, outside = 0;
+      auto part = parts[b].grid().getConstAccessor();
+      for (auto it = whole.grid().cbeginValueOn(); it; ++it) {
+        if (!meets(it.getCoord())) continue;
+        ++inside;
+        std::int32_t v = 0;
+        if (!part.probeValue(it.getCoord(), v) || v != *it) ++wrong;
+      }
+      for (auto it = parts[b].grid().cbeginValueOn(); it; ++it) outside += !meets(it.getCoord());
+      EXPECT_GT(inside, 5000u) << "box " << b << " carving " << carving;
+      EXPECT_LT(inside, whole.ActiveVoxelCount() / 2) << "box " << b;  // the box cuts the map
+      EXPECT_EQ(wrong, 0u) << "box " << b << " carving " << carving;
+      EXPECT_EQ(outside, 0u) << "box " << b << " carving " << carving;
+      EXPECT_EQ(parts[b].ActiveVoxelCount(), inside) << "box " << b << " carving " << carving;
+    }
+  }
 }
 
 // The SSE2 (4-lane) and AVX2 (8-lane) kernels are one template; VOXFUSE_NO_AVX2 selects the SSE2 one. Both

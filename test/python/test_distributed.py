@@ -185,6 +185,81 @@ def test_tiled_tsdf_equals_single_volume(lidar_log, client, tmp_path):
     assert np.array_equal(got, rows_sorted(expect.astype(np.float32).astype(np.float64)))  # .ply: float32
 
 
+def assert_tiles_equal_single(index, out_dir, single):
+    """Every core voxel of every tile is the single volume's voxel bit for bit, the cores together hold each of
+    its voxels once, and the tiles' meshes are its mesh cut along the core boxes (same triangles, no seam)."""
+    ijk, sdf, weight = single.voxels()
+    key = {tuple(v): q for q, v in enumerate(ijk.tolist())}
+    total = 0
+    for t in index["tiles"]:
+        tijk, tsdf, tweight = voxfuse.load(str(out_dir / t["vdb"])).voxels()
+        lo, hi = np.array(t["core_index_min"]), np.array(t["core_index_max"])
+        core = np.all((tijk >= lo) & (tijk <= hi), axis=1)
+        total += core.sum()
+        rows = np.array([key[tuple(v)] for v in tijk[core].tolist()], dtype=np.int64)
+        assert np.array_equal(tsdf[core], sdf[rows]) and np.array_equal(tweight[core], weight[rows])
+    assert total == len(sdf)
+
+    def rows_sorted(a):
+        return a[np.lexsort(a.T[::-1])]
+
+    v, t = voxfuse.extract_mesh(single)
+    expect = rows_sorted(v[t].reshape(-1, 9).astype(np.float32).astype(np.float64))  # .ply: float32
+    parts = []
+    for tile in index["tiles"]:
+        tv, tt = voxfuse.read_mesh(str(out_dir / tile["mesh"]))
+        parts.append(tv[tt].reshape(-1, 9))
+    got = rows_sorted(np.concatenate(parts))
+    assert got.shape == expect.shape
+    assert np.array_equal(got, expect)
+
+
+DEPTH_VOXEL, DEPTH_TRUNC, DEPTH_LEAVES = 0.04, 0.12, 4  # 1.28 m tiles over the ~3 m 7-Scenes room
+DEPTH_FRAMES = list(range(0, 150, 15))  # 10 frames spread over the log: more of the room, more seams
+
+
+@pytest.fixture(scope="module")
+def depth_log():
+    d = data_path("sevenscenes_tsdf_fusion")
+    log = voxfuse.read_depth_log(str(d))
+    return d, log
+
+
+@pytest.mark.parametrize("carving", [False, True])
+def test_tiled_depth_log_equals_single_volume(depth_log, client, tmp_path, carving):
+    d, log = depth_log
+    single = voxfuse.Volume(DEPTH_VOXEL, DEPTH_TRUNC)
+    for f in DEPTH_FRAMES:
+        voxfuse.integrate_depth(single, log.load_depth(f), log.camera.K, log.frames[f].T_world_camera,
+                                space_carving=carving)
+    index = vd.depth_tiles(client, str(d), DEPTH_VOXEL, DEPTH_TRUNC, DEPTH_LEAVES, str(tmp_path),
+                           frames=DEPTH_FRAMES, space_carving=carving)
+    assert len(index["tiles"]) >= 8
+    assert json.loads((tmp_path / "index.json").read_text())["tiles"] == index["tiles"]
+    # Frames are routed: no tile needs every frame (the camera moves through the room).
+    assert min(t["frames_fused"] for t in index["tiles"]) < len(DEPTH_FRAMES)
+    assert_tiles_equal_single(index, tmp_path, single)
+    assert not list(tmp_path.glob("*.tmp-*"))
+
+
+def test_depth_box_errors(depth_log, client, tmp_path):
+    _, log = depth_log
+    vol = voxfuse.Volume(DEPTH_VOXEL, DEPTH_TRUNC)
+    depth, K, T = log.load_depth(0), log.camera.K, log.frames[0].T_world_camera
+    with pytest.raises(voxfuse.Error, match=r"box_min_m <= box_max_m .* on y"):
+        voxfuse.integrate_depth(vol, depth, K, T, box=[[0.0, 1.0, 0.0], [1.0, 0.5, 1.0]])
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        voxfuse.integrate_depth(vol, depth, K, T, box=[0.0, 0.0, 0.0, 1.0, 1.0, 1.0])
+    assert vol.active_voxel_count == 0  # nothing written by a refused call
+    # An open side (inf) is allowed; a box no leaf meets gives an empty volume.
+    voxfuse.integrate_depth(vol, depth, K, T, box=[[-np.inf, -np.inf, 50.0], [np.inf, np.inf, np.inf]])
+    assert vol.active_voxel_count == 0
+    with pytest.raises(ValueError, match="tile_leaves"):
+        vd.depth_tiles(client, str(depth_log[0]), DEPTH_VOXEL, DEPTH_TRUNC, 0, str(tmp_path))
+    with pytest.raises(ValueError, match="frame 150 is not in"):
+        vd.depth_tiles(client, str(depth_log[0]), DEPTH_VOXEL, DEPTH_TRUNC, 4, str(tmp_path), frames=[3, 150])
+
+
 def test_example_script(inputs, tmp_path):
     import os
     import sys

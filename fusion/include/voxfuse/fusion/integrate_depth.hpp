@@ -4,6 +4,8 @@
 #include <voxfuse/core/volume.hpp>
 #include <voxfuse/fusion/integration_config.hpp>
 
+#include <limits>
+
 namespace voxfuse {
 
 struct DepthIntegrationConfig {
@@ -13,6 +15,13 @@ struct DepthIntegrationConfig {
   float max_weight = 256.0f;   ///< weights saturate here, so later observations can overwrite old ones
   bool space_carving = false;  ///< also clear (set to +truncation) voxels in front of the band, back to min_depth
   int num_threads = 0;         ///< 0 = OpenMP default
+  /// Optional world-space axis-aligned box [m], closed: only the 8^3 leaves whose voxel centres' bounding box
+  /// (origin * voxel .. (origin + 7) * voxel per axis) meets [box_min_m, box_max_m] are created or updated, and
+  /// those get exactly the updates an unbounded call gives them (a distributed tile fuses only its own region
+  /// and equals the single volume there). Checked per leaf, so voxels of a leaf straddling the box's face are
+  /// updated too. Default: unbounded (+-infinity; an infinite bound leaves that side open). Needs min <= max.
+  Eigen::Vector3d box_min_m = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d box_max_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
 };
 
 /// Fuses one depth image (z-depth in metres, 0 / NaN / Inf = invalid) seen from T_world_camera.
@@ -35,8 +44,8 @@ struct DepthIntegrationConfig {
 /// kernel runs 8 lanes wide when the CPU has AVX2, else 4 lanes with SSE2; the environment variable
 /// VOXFUSE_NO_AVX2 forces the latter, and both compute the same values bit for bit).
 /// @throw voxfuse::Error (before anything is written) when the depth, colour or weight size differs from the
-/// camera, a weight is negative or not finite, the camera, pose or depth range is invalid, or the viewing
-/// frustum leaves the volume's index range.
+/// camera, a weight is negative or not finite, the camera, pose, depth range or box (NaN, or min > max on an
+/// axis) is invalid, or the viewing frustum leaves the volume's index range.
 IntegrationStats IntegrateDepth(Volume& volume, const DepthImage& depth_m, const PinholeCamera& camera,
                                 const Pose& T_world_camera, const DepthIntegrationConfig& config = {},
                                 const RgbImage* color = nullptr, const Image<float>* pixel_weight = nullptr);
