@@ -150,7 +150,8 @@ TEST(IntegrateDepth, BoxKeepsExactlyTheLeavesMeetingIt) {
                                       {{-inf, 0.31, -0.5}, {-0.2, 2.0, 0.9}}};
   for (bool carving : {false, true}) {
     Volume whole({voxel, 3 * voxel});
-    std::vector<Volume> parts(2, Volume({voxel, 3 * voxel}));
+    std::vector<Volume> parts;  // one each (a copied Volume would share its grid)
+    for (int b = 0; b < 2; ++b) parts.emplace_back(VolumeConfig{voxel, 3 * voxel});
     for (size_t f = 0; f < poses.size(); ++f) {
       const DepthImage depth = sim::RenderDepth(scene, cam, poses[f], static_cast<std::uint32_t>(f));
       DepthIntegrationConfig config;
