@@ -228,22 +228,25 @@ class TileCollector {
     };
     const auto leaf_lo = [&](double q) { return FloorDiv8(floor_i(q * kLeafDim)); };
     const auto leaf_hi = [&](double q) { return FloorDiv8(-floor_i(-q * kLeafDim)); };
-    // The box (per slab and per leaf, never per voxel): i and j are clipped, since s restarts for every (i, j);
-    // k is tested per leaf, as clipping k0 would change the rounding of the running sums s and so the leaf set.
+    // The box (per slab, never per voxel): i, j and the end of k are clipped, since s restarts for every (i, j);
+    // below the box's k the sums s still advance from k0 as without a box, so their rounding, and hence the
+    // leaf set, stays the same.
     const int i0 = std::max(leaf_lo(lo[0]), box_.lo[0]), i1 = std::min(leaf_hi(hi[0]), box_.hi[0]);
     const int j0 = std::max(leaf_lo(lo[1]), box_.lo[1]), j1 = std::min(leaf_hi(hi[1]), box_.hi[1]);
-    const int k0 = leaf_lo(lo[2]), k1 = std::min(leaf_hi(hi[2]), box_.hi[2]), k_box = box_.lo[2];
+    const int k0 = leaf_lo(lo[2]), k1 = std::min(leaf_hi(hi[2]), box_.hi[2]), k_in = std::max(k0, box_.lo[2]);
     for (int i = i0; i <= i1; ++i)
       for (int j = j0; j <= j1; ++j) {
         double s[6];
         for (int p = 0; p < 6; ++p) s[p] = planes[p].k + planes[p].n[0] * i + planes[p].n[1] * j + planes[p].n[2] * k0;
-        for (int k = k0; k <= k1; ++k) {
+        for (int k = k0; k < k_in && k <= k1; ++k)
+          for (int p = 0; p < 6; ++p) s[p] += planes[p].n[2];
+        for (int k = k_in; k <= k1; ++k) {
           bool inside = true;
           for (int p = 0; p < 6; ++p) {
             inside &= s[p] >= 0.0;
             s[p] += planes[p].n[2];
           }
-          if (inside && k >= k_box) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
+          if (inside) Push(openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim));
         }
       }
   }
