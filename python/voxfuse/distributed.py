@@ -32,7 +32,8 @@ the triangles whose centroid lies in the core box, so the tiles' meshes meet wit
 
 TSDF from a depth log (depth_tiles): a 7-Scenes / TUM depth log (voxfuse.read_depth_log) fused into the same
 tiles. A first pass (one task per frame) finds the tiles whose region the frame's view frustum, over the
-frame's valid depths widened by the truncation, can reach; then each tile's task fuses those frames, in log
+frame's valid depths widened by the truncation, can reach (and, with routing="leaves", the default, keeps those
+holding a leaf the frame really updates); then each tile's task fuses those frames, in log
 order, with integrate_depth restricted to its core box plus a one-voxel halo (the ring the mesh's cubes on the
 core's faces read). A projective update of a voxel depends only on that voxel and the frame, and the C++ box
 only drops whole leaves (those not meeting it), so every voxel the tile holds equals the single volume's
@@ -403,8 +404,20 @@ def _frustum(K, width, height, T, z_near, z_far):
     return corners, planes
 
 
+def _leaf_tiles(leaves, tile_leaves):
+    """The tiles whose region (leaf indices tL - 1 .. (t + 1)L per axis) holds any of `leaves` (M, 3)."""
+    L = tile_leaves
+    lo, hi = -((L - leaves) // L), (leaves + 1) // L  # ceil((l - L) / L), floor((l + 1) / L)
+    keys = set()
+    for d in np.ndindex(*(int(v) + 1 for v in (hi - lo).max(axis=0))):
+        k = lo + np.array(d)
+        ok = np.all(k <= hi, axis=1)
+        keys.update(map(tuple, np.unique(k[ok], axis=0).tolist()))
+    return keys
+
+
 def _frame_tiles(depth_path, depth_scale, K, T, voxel_size, truncation, tile_leaves, min_depth, max_depth,
-                 space_carving):
+                 space_carving, weighting="constant", routing="frustum"):
     """The tiles whose region (_region_leaves) the frame can update: it meets the frustum's bounding box grown
     by a leaf and each of its 6 half-spaces (each with a voxel of slack). CollectDepthLeaves visits only leaves
     that meet the bounding box of a pixel tile's slab (within a leaf) and each of its half-spaces, and those lie
@@ -435,6 +448,17 @@ def _frame_tiles(depth_path, depth_scale, K, T, voxel_size, truncation, tile_lea
                 # The box meets n . x + k >= 0 when its best corner does.
                 if all(n @ centre + np.abs(n) @ half + kk >= -voxel_size for n, kk in planes):
                     keys.append((i, j, k))
+    if routing == "leaves" and keys:
+        # Exact: the frame fused alone, unbounded, into a scratch volume holds exactly the leaves it updates;
+        # a leaf it leaves empty gets no update under a box either (same leaf, same kernel).
+        scratch = _vf.Volume(voxel_size, truncation)
+        _vf.integrate_depth(scratch, depth, K, T, min_depth=min_depth, max_depth=max_depth, weighting=weighting,
+                            space_carving=space_carving, num_threads=1)
+        if scratch.active_voxel_count == 0:
+            return []
+        ijk, _, _ = scratch.voxels()
+        reached = _leaf_tiles(np.unique(ijk // 8, axis=0), tile_leaves)
+        keys = [k for k in keys if k in reached]
     return keys
 
 
@@ -464,15 +488,22 @@ def _depth_tile(tile, frames, depth_scale, K, voxel_size, truncation, tile_voxel
 
 
 def depth_tiles(client, log_dir, voxel_size, truncation, tile_leaves, out_dir, frames=None, min_depth=0.1,
-                max_depth=5.0, weighting="constant", space_carving=False):
+                max_depth=5.0, weighting="constant", space_carving=False, routing="leaves"):
     """Fuses a depth log (7-Scenes or TUM folder, voxfuse.read_depth_log) into TSDF tiles on the Dask `client`;
     returns the index dict (also out_dir/index.json), in tsdf_tiles' format.
 
     voxel_size, truncation [m]; tile_leaves: tile edge in 8^3 leaves (core tile_leaves * 8 voxels a side);
     frames: indices of the log's frames to fuse, in that order (default all); frames without a pose are skipped
     (listed as "frames_without_pose"). min_depth, max_depth [m], weighting, space_carving: as integrate_depth.
+    routing: "frustum" sends a frame to every tile its view frustum (over its valid depths +- truncation) meets;
+    "leaves" (default) then keeps the tiles whose region holds a leaf the frame updates, found by fusing the
+    frame alone into a scratch volume in the routing task (~3 ms a 640x480 frame at 2 cm): frustum routing sends
+    most frames to tiles whose free space they cross without updating anything, and each such tile-frame costs a
+    PNG decode. Both give the same tiles.
     The tiles' core voxels equal those of one Volume fused with integrate_depth over the same frames.
     """
+    if routing not in ("frustum", "leaves"):
+        raise ValueError(f"depth_tiles: routing must be 'frustum' or 'leaves', got {routing!r}")
     if not (voxel_size > 0) or not (truncation > 0):
         raise ValueError("depth_tiles: voxel_size and truncation must be positive")
     if tile_leaves < 1:
@@ -492,7 +523,7 @@ def depth_tiles(client, log_dir, voxel_size, truncation, tile_leaves, out_dir, f
     unposed = [f for f in chosen if log.frames[f].T_world_camera is None]
     tile_voxels = 8 * tile_leaves
     touched = client.gather([client.submit(_frame_tiles, path, log.depth_scale, K, T, voxel_size, truncation,
-                                           tile_leaves, min_depth, max_depth, space_carving,
+                                           tile_leaves, min_depth, max_depth, space_carving, weighting, routing,
                                            key=f"voxfuse-frame-tiles-{n}-{out_dir}", retries=2)
                              for n, (_, path, T) in enumerate(posed)])
     by_tile = {}
@@ -506,7 +537,8 @@ def depth_tiles(client, log_dir, voxel_size, truncation, tile_leaves, out_dir, f
     tiles = [t for t in client.gather(futures) if t is not None]
     _remove_stale_temporaries(out_dir)
     index = {"format": "voxfuse-tsdf-tiles 1", "voxel_size": voxel_size, "truncation": truncation,
-             "tile_leaves": tile_leaves, "halo_m": depth_halo(voxel_size), "log_dir": os.path.abspath(log_dir),
+             "tile_leaves": tile_leaves, "halo_m": depth_halo(voxel_size), "routing": routing,
+             "log_dir": os.path.abspath(log_dir),
              "frames": [path for _, path, _ in posed], "frame_indices": [f for f, _, _ in posed],
              "frames_without_pose": unposed, "tiles": tiles}
     _write_atomically(os.path.join(out_dir, "index.json"), lambda p: _write_text(p, json.dumps(index, indent=1)))

@@ -225,15 +225,16 @@ def depth_log():
     return d, log
 
 
-@pytest.mark.parametrize("carving", [False, True])
-def test_tiled_depth_log_equals_single_volume(depth_log, client, tmp_path, carving):
+# Both routings (exact by leaves, conservative by frustum) and both band shapes (carving: long frustum slabs).
+@pytest.mark.parametrize("carving, routing", [(False, "leaves"), (True, "frustum")])
+def test_tiled_depth_log_equals_single_volume(depth_log, client, tmp_path, carving, routing):
     d, log = depth_log
     single = voxfuse.Volume(DEPTH_VOXEL, DEPTH_TRUNC)
     for f in DEPTH_FRAMES:
         voxfuse.integrate_depth(single, log.load_depth(f), log.camera.K, log.frames[f].T_world_camera,
                                 space_carving=carving)
     index = vd.depth_tiles(client, str(d), DEPTH_VOXEL, DEPTH_TRUNC, DEPTH_LEAVES, str(tmp_path),
-                           frames=DEPTH_FRAMES, space_carving=carving)
+                           frames=DEPTH_FRAMES, space_carving=carving, routing=routing)
     assert len(index["tiles"]) >= 8
     assert json.loads((tmp_path / "index.json").read_text())["tiles"] == index["tiles"]
     # Frames are routed: no tile needs every frame (the camera moves through the room).
