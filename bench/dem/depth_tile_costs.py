@@ -23,6 +23,7 @@ def main():
     p.add_argument("--voxel", type=float, default=0.02)
     p.add_argument("--tile-leaves", type=int, default=8)
     p.add_argument("--every", type=int, default=5, help="use every n-th frame")
+    p.add_argument("--routing", choices=["frustum", "leaves"], default="frustum")
     args = p.parse_args()
     voxel, trunc = args.voxel, 3 * args.voxel
     log = voxfuse.read_depth_log(args.log_dir)
@@ -39,7 +40,7 @@ def main():
     by_tile = {}
     for d, f in zip(images, frames):
         for key in vd._frame_tiles(f.depth_path, log.depth_scale, K, np.asarray(f.T_world_camera), voxel, trunc,
-                                   args.tile_leaves, 0.1, 5.0, False):
+                                   args.tile_leaves, 0.1, 5.0, False, routing=args.routing):
             by_tile.setdefault(key, []).append((d, f.T_world_camera))
     n = sum(len(v) for v in by_tile.values())
     empty, held = 0, 0

@@ -124,17 +124,19 @@ def run_depth_single(log_dir, voxel, truncation):
                                "cpu_s": cpu}]}
 
 
-def run_depth(log_dir, n_workers, out_dir, voxel, truncation, leaves, single_voxels):
+def run_depth(log_dir, n_workers, out_dir, voxel, truncation, leaves, single_voxels, routing):
     shutil.rmtree(out_dir, ignore_errors=True)
     index, seconds, workers = with_cluster(
-        n_workers, lambda client: vd.depth_tiles(client, log_dir, voxel, truncation, leaves, out_dir))
+        n_workers, lambda client: vd.depth_tiles(client, log_dir, voxel, truncation, leaves, out_dir,
+                                                 routing=routing))
     frames = len(index["frames"])
     core = sum(t["core_voxels"] for t in index["tiles"])
     if single_voxels is not None and core != single_voxels:
         raise RuntimeError(f"tiles' cores hold {core} voxels, the single volume {single_voxels}")
     return {"job": "depth", "frames": frames, "points": frames, "workers": n_workers, "seconds": seconds,
             "frames_per_s": frames / seconds, "points_per_cpu_s": frames / sum(w["cpu_s"] for w in workers),
-            "tiles": len(index["tiles"]), "frames_fused": sum(t["frames_fused"] for t in index["tiles"]),
+            "routing": routing, "tiles": len(index["tiles"]),
+            "frames_fused": sum(t["frames_fused"] for t in index["tiles"]),
             "voxels": sum(t["voxels"] for t in index["tiles"]), "core_voxels": core,
             "load_average": os.getloadavg()[0], "worker_memory": workers}
 
@@ -157,7 +159,8 @@ def table(results):
             rate = f"{r['points_per_s'] / 1e6:.2f} M pts/s"
         elif r["job"].startswith("depth"):
             inp = (f"{r['frames']} depth frames, single volume" if r["job"] == "depth-single" else
-                   f"{r['frames']} depth frames, {r['tiles']} tiles ({r['frames_fused']} tile-frames)")
+                   f"{r['frames']} depth frames, {r['tiles']} tiles ({r['frames_fused']} tile-frames, "
+                   f"{r.get('routing', 'frustum')} routing)")
             rate = f"{r['frames_per_s']:.2f} frames/s"
             per_cpu = f"{r['points_per_cpu_s']:.2f} frames"
         else:
@@ -187,6 +190,7 @@ def main():
     p.add_argument("--depth-voxel", type=float, default=0.02)
     p.add_argument("--depth-truncation", type=float, default=0.0, help="default 3 voxels")
     p.add_argument("--depth-tile-leaves", type=int, default=16)
+    p.add_argument("--depth-routing", choices=["leaves", "frustum"], default="leaves")
     args = p.parse_args()
 
     subsets, tile_cells = [], 0
@@ -222,11 +226,12 @@ def main():
         print(json.dumps(single), flush=True)
         for n in args.workers:
             r = run_depth(args.depth_log, n, os.path.join(args.out, f"depth_{n}"), args.depth_voxel, trunc,
-                          args.depth_tile_leaves, single["voxels"])
+                          args.depth_tile_leaves, single["voxels"], args.depth_routing)
             results.append(r)
             print(json.dumps(r), flush=True)
     meta = {"cell_m": args.cell, "tile_cells": tile_cells, "depth_voxel_m": args.depth_voxel,
-            "depth_tile_leaves": args.depth_tile_leaves, "survey": args.survey, "cpu_count": os.cpu_count(),
+            "depth_tile_leaves": args.depth_tile_leaves, "depth_routing": args.depth_routing, "survey": args.survey,
+            "cpu_count": os.cpu_count(),
             "load_average_at_end": os.getloadavg(), "omp": OMP_ENV, "dask": distributed.__version__,
             "numpy": np.__version__}
     os.makedirs(args.out, exist_ok=True)
