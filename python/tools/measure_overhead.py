@@ -58,10 +58,12 @@ def main():
     target = voxfuse.read_point_cloud(str(pair / "251370668.pcd"))
     lidar = dict(max_correspondence_distance=1.0, final_correspondence_distance=0.1, source_voxel=0.1,
                  min_range=1.5, translation_eps=1e-3, rotation_eps=1e-3, num_threads=args.threads)
+    # NumPy arrays as a user holds them (fetched once: each `.points` access copies the cloud out to a new array).
+    source_xyz, target_xyz = source.points, target.points
     py_best = cpp_best = float("inf")
     for _ in range(args.repeats):
         start = time.perf_counter()
-        voxfuse.register(source.points, target.points, "plane", **lidar)  # arrays: the copy into C++ included
+        voxfuse.register(source_xyz, target_xyz, "plane", **lidar)  # arrays: the copy into C++ included
         py_best = min(py_best, time.perf_counter() - start)
         r = cli_json(args.cli, "register", "--source", pair / "251371071.pcd", "--target", pair / "251370668.pcd",
                      "--lidar", "--threads", args.threads)
