@@ -294,6 +294,21 @@ def _core_box(tile, tile_voxels, voxel_size):
     return (t * tile_voxels - 0.5) * voxel_size, ((t + 1) * tile_voxels - 0.5) * voxel_size
 
 
+def _write_tsdf_tile(vol, tile, tile_voxels, lo, hi, out_dir):
+    """Writes a tile's volume and its core's mesh (each atomically); returns the tile's index entry."""
+    name = "_".join(str(int(k)) for k in tile)
+    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
+    vertices, triangles = _vf.extract_mesh(vol)
+    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
+    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
+    ijk, _, _ = vol.voxels()
+    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
+    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
+            "core_index_min": [int(k) * tile_voxels for k in tile],
+            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
+            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles))}
+
+
 def _tsdf_tile(tile, scans, voxel_size, truncation, tile_voxels, halo, min_range, max_range, out_dir):
     vol = _vf.Volume(voxel_size, truncation)
     lo, hi = _core_box(tile, tile_voxels, voxel_size)
@@ -306,17 +321,7 @@ def _tsdf_tile(tile, scans, voxel_size, truncation, tile_voxels, halo, min_range
                                max_range=max_range)
     if vol.active_voxel_count == 0:
         return None
-    name = "_".join(str(int(k)) for k in tile)
-    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
-    vertices, triangles = _vf.extract_mesh(vol)
-    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
-    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
-    ijk, _, _ = vol.voxels()
-    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
-    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
-            "core_index_min": [int(k) * tile_voxels for k in tile],
-            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
-            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles))}
+    return _write_tsdf_tile(vol, tile, tile_voxels, lo, hi, out_dir)
 
 
 def core_triangles(vertices, triangles, lo, hi):
@@ -473,18 +478,7 @@ def _depth_tile(tile, frames, depth_scale, K, voxel_size, truncation, tile_voxel
     if vol.active_voxel_count == 0:
         return None
     lo, hi = _core_box(tile, tile_voxels, voxel_size)
-    name = "_".join(str(int(k)) for k in tile)
-    _write_atomically(os.path.join(out_dir, f"tsdf_{name}.vdb"), vol.save)
-    vertices, triangles = _vf.extract_mesh(vol)
-    vertices, triangles = core_triangles(vertices, triangles, lo, hi)
-    _write_atomically(os.path.join(out_dir, f"mesh_{name}.ply"), lambda p: _vf.write_mesh(p, vertices, triangles))
-    ijk, _, _ = vol.voxels()
-    core = np.all((ijk >= np.asarray(tile) * tile_voxels) & (ijk < (np.asarray(tile) + 1) * tile_voxels), axis=1)
-    return {"tile": [int(k) for k in tile], "vdb": f"tsdf_{name}.vdb", "mesh": f"mesh_{name}.ply",
-            "core_index_min": [int(k) * tile_voxels for k in tile],
-            "core_index_max": [(int(k) + 1) * tile_voxels - 1 for k in tile],
-            "voxels": int(vol.active_voxel_count), "core_voxels": int(core.sum()), "triangles": int(len(triangles)),
-            "frames_fused": len(frames)}
+    return dict(_write_tsdf_tile(vol, tile, tile_voxels, lo, hi, out_dir), frames_fused=len(frames))
 
 
 def depth_tiles(client, log_dir, voxel_size, truncation, tile_leaves, out_dir, frames=None, min_depth=0.1,
